@@ -1,0 +1,3 @@
+from moorsweep.cli import app
+
+app()

@@ -1,0 +1,602 @@
+"""Compiled time integrators of the coupled cable + AUV + wake system.
+
+Two integrators share the force kernels of :mod:`moorsweep.kernels`:
+
+* ``explicit``: classical RK4 on the first-order system, the cross-check reference.  Its step is
+  bound by the cable's axial waves (dt <= 2.785/omega_max, :meth:`SystemParams.explicit_dt_limit`).
+* ``implicit``: generalised-alpha (Chung & Hulbert 1993, J. Appl. Mech. 60, 371) on the
+  second-order system, Newton on the accelerations of all nodes, the AUV and the wake
+  variables.  Each line's Jacobian is block-tridiagonal (2x2 blocks) and is eliminated by the
+  block Thomas algorithm; the lines meet only in the 4x4 AUV+wake block (Schur complement).
+  Its step is set by accuracy, not by the axial stiffness.  A step whose Newton iteration fails
+  is retried as 2, 4, ... 64 sub-steps.
+
+The same generalised-alpha step with zero start velocity and backward-Euler parameters is the
+pseudo-transient continuation used by :mod:`moorsweep.statics` for equilibria.
+
+Layout of the wake vector ``wk``: (q, dq/dt, p, dp/dt); ``wa``: (d2q/dt2, d2p/dt2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from moorsweep.kernels import body_hydro, body_totals, line_forces, solve2, wake_rhs
+from moorsweep.model import I_AX, I_AY, I_DB, I_FRAC, I_HMODEL, I_INLINE
+
+_CACHE = True
+
+# status codes returned by the compiled loops
+OK, NAN, STRAIN, NEWTON = 0, 1, 2, 3
+STATUS_REASON = {
+    NAN: "non-finite state (NaN/inf): the integration diverged",
+    STRAIN: "runaway cable strain (> max strain limit): the integration diverged",
+    NEWTON: "Newton iteration did not converge even with 64 sub-steps",
+}
+
+
+class Work:
+    """Scratch arrays for the compiled kernels of a system with ``nl`` lines of ``N`` segments."""
+
+    def __init__(self, nl: int, N: int):
+        self.F = np.zeros((nl, N + 1, 2))
+        self.M = np.zeros((nl, N + 1, 2, 2))
+        self.Ks = np.zeros((nl, N, 2, 2))
+        self.Ds = np.zeros((nl, N, 2, 2))
+        self.Kn = np.zeros((nl, N + 1, 2, 2))
+        self.Cn = np.zeros((nl, N + 1, 2, 2))
+        self.T = np.zeros((nl, N))
+        self.Fh = np.zeros(2)
+        self.dFdV = np.zeros((2, 2))
+        self.dFdw = np.zeros((2, 2))
+        self.Mb = np.zeros((2, 2))
+        self.Fb = np.zeros(2)
+
+    def args(self):
+        """The arrays in the order the compiled functions take them."""
+        return (self.F, self.M, self.Ks, self.Ds, self.Kn, self.Cn, self.T, self.Fh,
+                self.dFdV, self.dFdw, self.Mb, self.Fb)
+
+
+@njit(cache=_CACHE)
+def accelerations(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb,
+                  ar, aR, aw, lock_body, lock_wake):
+    """Accelerations of every node, the AUV and the wake variables at one state.
+
+    The AUV acceleration is solved first (it depends on q, not on q''), then the wake
+    oscillators take it as their forcing (viv-rom.md section 1.7, no implicit loop).
+    Returns the largest cable strain [-].
+    """
+    nl = r.shape[0]
+    N = r.shape[1] - 1
+    for li in range(nl):
+        r[li, N, 0] = R[0]
+        r[li, N, 1] = R[1]
+        v[li, N, 0] = V[0]
+        v[li, N, 1] = V[1]
+    emax = line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
+    body_hydro(P, V, wk, t, Fh, dFdV, dFdw)
+    body_totals(P, F, M, Fh, Mb, Fb)
+    if lock_body:
+        aR[0] = 0.0
+        aR[1] = 0.0
+    else:
+        aR[0], aR[1] = solve2(Mb, Fb[0], Fb[1])
+    for li in range(nl):
+        ar[li, 0, 0] = 0.0
+        ar[li, 0, 1] = 0.0
+        for i in range(1, N):
+            ar[li, i, 0], ar[li, i, 1] = solve2(M[li, i], F[li, i, 0], F[li, i, 1])
+        ar[li, N, 0] = aR[0]
+        ar[li, N, 1] = aR[1]
+    if lock_wake:
+        aw[0] = 0.0
+        aw[1] = 0.0
+    else:
+        gq, gp, _a, _b, _c, _d = wake_rhs(P, wk, t)
+        aw[0] = gq + P[I_AY] / P[I_DB] * aR[1]
+        aw[1] = (gp + P[I_AX] / P[I_DB] * aR[0]) if P[I_INLINE] > 0.0 else 0.0
+    return emax
+
+
+@njit(cache=_CACHE)
+def record(P, r, v, R, V, wk, t, k, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb, out, tens):
+    """Store output sample k: t, X, Y, VX, VY, Fc_x, Fc_y, Fh_x, Fh_y, q, p, T_max, slack.
+
+    ``tens[k, l]`` receives the elastic tension of line l's top (fairlead) segment [N].
+    Cable forces are those the cables exert on the slice (slice fraction applied).
+    Returns the largest strain.
+    """
+    nl = r.shape[0]
+    N = r.shape[1] - 1
+    for li in range(nl):
+        r[li, N, 0] = R[0]
+        r[li, N, 1] = R[1]
+        v[li, N, 0] = V[0]
+        v[li, N, 1] = V[1]
+    emax = line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
+    body_hydro(P, V, wk, t, Fh, dFdV, dFdw)
+    f = P[I_FRAC]
+    fcx = 0.0
+    fcy = 0.0
+    tmax = 0.0
+    slack = 0.0
+    for li in range(nl):
+        fcx += f * F[li, N, 0]
+        fcy += f * F[li, N, 1]
+        tens[k, li] = T[li, N - 1]
+        if T[li, N - 1] <= 0.0:
+            slack = 1.0
+        for s in range(N):
+            if T[li, s] > tmax:
+                tmax = T[li, s]
+    out[k, 0] = t
+    out[k, 1] = R[0]
+    out[k, 2] = R[1]
+    out[k, 3] = V[0]
+    out[k, 4] = V[1]
+    out[k, 5] = fcx
+    out[k, 6] = fcy
+    out[k, 7] = Fh[0]
+    out[k, 8] = Fh[1]
+    out[k, 9] = wk[0]
+    out[k, 10] = wk[2]
+    out[k, 11] = tmax
+    out[k, 12] = slack
+    return emax
+
+
+N_OUT = 13
+OUT_COLUMNS = ("t", "x", "y", "vx", "vy", "fcable_x", "fcable_y", "fhyd_x", "fhyd_y", "q", "p",
+               "tension_max", "fairlead_slack")
+
+
+@njit(cache=_CACHE)
+def _snapshot(r, T, j, snap_r, snap_T):
+    nl = r.shape[0]
+    N = r.shape[1] - 1
+    for li in range(nl):
+        for i in range(N + 1):
+            snap_r[j, li, i, 0] = r[li, i, 0]
+            snap_r[j, li, i, 1] = r[li, i, 1]
+            # node tension: mean of the adjacent segments' tensions
+            if i == 0:
+                snap_T[j, li, i] = T[li, 0]
+            elif i == N:
+                snap_T[j, li, i] = T[li, N - 1]
+            else:
+                snap_T[j, li, i] = 0.5 * (T[li, i - 1] + T[li, i])
+
+
+@njit(cache=_CACHE)
+def _bad(R, V, wk, emax, strain_limit):
+    for a in range(2):
+        if not (np.isfinite(R[a]) and np.isfinite(V[a])):
+            return NAN
+    for a in range(4):
+        if not np.isfinite(wk[a]):
+            return NAN
+    if not np.isfinite(emax):
+        return NAN
+    if emax > strain_limit:
+        return STRAIN
+    return OK
+
+
+@njit(cache=_CACHE)
+def run_explicit(P, r, v, R, V, wk, t0, dt, nsteps, out_every, snap_every, strain_limit,
+                 F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb, out, tens, snap_r, snap_T):
+    """Integrate ``nsteps`` RK4 steps of size ``dt`` [s] from the given state (modified in place).
+
+    Records an output sample every ``out_every`` steps (and at step 0) and a cable snapshot
+    every ``snap_every`` steps.  Returns (status, time of failure).
+    """
+    nl = r.shape[0]
+    N = r.shape[1] - 1
+    n = nl * (N + 1) * 2
+    ny = 2 * n + 8
+    y = np.empty(ny)
+    y0 = np.empty(ny)
+    acc = np.empty(ny)
+    kk = np.empty(ny)
+    ar = np.zeros((nl, N + 1, 2))
+    aR = np.zeros(2)
+    aw = np.zeros(2)
+    # pack
+    y[:n] = r.ravel()
+    y[n:2 * n] = v.ravel()
+    y[2 * n:2 * n + 2] = R
+    y[2 * n + 2:2 * n + 4] = V
+    y[2 * n + 4:2 * n + 8] = wk
+    t = t0
+    k_out = 0
+    k_snap = 0
+    for step in range(nsteps + 1):
+        rr = y[:n].reshape((nl, N + 1, 2))
+        vv = y[n:2 * n].reshape((nl, N + 1, 2))
+        RR = y[2 * n:2 * n + 2]
+        VV = y[2 * n + 2:2 * n + 4]
+        ww = y[2 * n + 4:2 * n + 8]
+        if step % out_every == 0:
+            emax = record(P, rr, vv, RR, VV, ww, t, k_out, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV,
+                          dFdw, Mb, Fb, out, tens)
+            k_out += 1
+            st = _bad(RR, VV, ww, emax, strain_limit)
+            if st != OK:
+                return st, t
+        if step % snap_every == 0:
+            line_forces(P, rr, vv, t, F, M, Ks, Ds, Kn, Cn, T, False)
+            _snapshot(rr, T, k_snap, snap_r, snap_T)
+            k_snap += 1
+        if step == nsteps:
+            break
+        y0[:] = y
+        acc[:] = 0.0
+        for stage in range(4):
+            if stage == 0:
+                ts = t
+            elif stage < 3:
+                ts = t + 0.5 * dt
+            else:
+                ts = t + dt
+            rr = y[:n].reshape((nl, N + 1, 2))
+            vv = y[n:2 * n].reshape((nl, N + 1, 2))
+            RR = y[2 * n:2 * n + 2]
+            VV = y[2 * n + 2:2 * n + 4]
+            ww = y[2 * n + 4:2 * n + 8]
+            lock_wake = int(P[I_HMODEL]) != 2
+            accelerations(P, rr, vv, RR, VV, ww, ts, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw,
+                          Mb, Fb, ar, aR, aw, False, lock_wake)
+            # derivative kk
+            kk[:n] = vv.ravel()
+            for li in range(nl):
+                kk[(li * (N + 1)) * 2] = 0.0
+                kk[(li * (N + 1)) * 2 + 1] = 0.0
+            kk[n:2 * n] = ar.ravel()
+            kk[2 * n] = VV[0]
+            kk[2 * n + 1] = VV[1]
+            kk[2 * n + 2] = aR[0]
+            kk[2 * n + 3] = aR[1]
+            kk[2 * n + 4] = ww[1]
+            kk[2 * n + 5] = aw[0]
+            kk[2 * n + 6] = ww[3]
+            kk[2 * n + 7] = aw[1]
+            wgt = 1.0 if (stage == 0 or stage == 3) else 2.0
+            acc += wgt * kk
+            if stage < 2:
+                y[:] = y0 + 0.5 * dt * kk
+            elif stage == 2:
+                y[:] = y0 + dt * kk
+        y[:] = y0 + dt / 6.0 * acc
+        t = t0 + (step + 1) * dt
+    # unpack final state
+    r[:] = y[:n].reshape((nl, N + 1, 2))
+    v[:] = y[n:2 * n].reshape((nl, N + 1, 2))
+    R[:] = y[2 * n:2 * n + 2]
+    V[:] = y[2 * n + 2:2 * n + 4]
+    wk[:] = y[2 * n + 4:2 * n + 8]
+    return OK, t
+
+
+# ----------------------------------------------------------------------------------------
+# implicit generalised-alpha
+# ----------------------------------------------------------------------------------------
+
+
+def alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
+    """(alpha_m, alpha_f, beta, gamma) of Chung & Hulbert (1993) for spectral radius rho_inf."""
+    am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+    af = rho_inf / (rho_inf + 1.0)
+    gamma = 0.5 - am + af
+    beta = 0.25 * (1.0 - am + af) ** 2
+    return am, af, beta, gamma
+
+
+@njit(cache=_CACHE)
+def _inv2(A, out):
+    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    out[0, 0] = A[1, 1] / det
+    out[0, 1] = -A[0, 1] / det
+    out[1, 0] = -A[1, 0] / det
+    out[1, 1] = A[0, 0] / det
+
+
+@njit(cache=_CACHE)
+def block_thomas(Dg, Up, Lo, B, X):
+    """Solve a block-tridiagonal system with 2x2 blocks and several right-hand sides.
+
+    ``Dg[i]`` diagonal, ``Up[i]`` = block (i, i+1), ``Lo[i]`` = block (i+1, i); ``B`` (n, 2, m)
+    right-hand sides; the solution goes to ``X`` (n, 2, m).  No pivoting: the iteration matrix
+    of the implicit step is dominated by its mass and stiffness diagonal.
+    """
+    n = Dg.shape[0]
+    m = B.shape[2]
+    Cp = np.empty((n, 2, 2))
+    inv = np.empty((2, 2))
+    den = np.empty((2, 2))
+    tmp = np.empty((2, m))
+    for i in range(n):
+        for a in range(2):
+            for b in range(2):
+                den[a, b] = Dg[i, a, b]
+            for c in range(m):
+                tmp[a, c] = B[i, a, c]
+        if i > 0:
+            for a in range(2):
+                for b in range(2):
+                    den[a, b] -= Lo[i - 1, a, 0] * Cp[i - 1, 0, b] + Lo[i - 1, a, 1] * Cp[i - 1, 1, b]
+                for c in range(m):
+                    tmp[a, c] -= Lo[i - 1, a, 0] * X[i - 1, 0, c] + Lo[i - 1, a, 1] * X[i - 1, 1, c]
+        _inv2(den, inv)
+        if i < n - 1:
+            for a in range(2):
+                for b in range(2):
+                    Cp[i, a, b] = inv[a, 0] * Up[i, 0, b] + inv[a, 1] * Up[i, 1, b]
+        for a in range(2):
+            for c in range(m):
+                X[i, a, c] = inv[a, 0] * tmp[0, c] + inv[a, 1] * tmp[1, c]
+    for i in range(n - 2, -1, -1):
+        for a in range(2):
+            for c in range(m):
+                X[i, a, c] -= Cp[i, a, 0] * X[i + 1, 0, c] + Cp[i, a, 1] * X[i + 1, 1, c]
+
+
+@njit(cache=_CACHE)
+def galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, lock_body, lock_wake,
+                tol, max_iter, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb):
+    """One generalised-alpha step from t to t + dt, in place on (r, v, a, R, V, A, wk, wa).
+
+    On failure (no convergence) the state is left unchanged and False is returned.
+    ``tol`` [m]: converged when the last Newton correction moves every position by less.
+    """
+    nl = r.shape[0]
+    N = r.shape[1] - 1
+    ni = N - 1  # internal nodes per line
+    f = P[I_FRAC]
+    Ay = P[I_AY] / P[I_DB]
+    Ax = P[I_AX] / P[I_DB]
+    inline = P[I_INLINE] > 0.0
+    # start values
+    r0 = r.copy()
+    v0 = v.copy()
+    a0 = a.copy()
+    R0 = R.copy()
+    V0 = V.copy()
+    A0 = A.copy()
+    wk0 = wk.copy()
+    wa0 = wa.copy()
+    an = a0.copy()  # a_{n+1} iterate (nodes)
+    An = A0.copy()
+    wan = wa0.copy()
+    if lock_body:
+        An[0] = 0.0
+        An[1] = 0.0
+    if lock_wake:
+        wan[0] = 0.0
+        wan[1] = 0.0
+    ra = np.empty_like(r)
+    va = np.empty_like(v)
+    Ra = np.empty(2)
+    Va = np.empty(2)
+    wka = np.empty(4)
+    Dg = np.empty((max(ni, 1), 2, 2))
+    Up = np.empty((max(ni, 1), 2, 2))
+    Lo = np.empty((max(ni, 1), 2, 2))
+    Bm = np.empty((max(ni, 1), 2, 3))
+    Xs = np.empty((nl, max(ni, 1), 2, 3))
+    Jb = np.empty((4, 4))
+    rb = np.empty(4)
+    cm = 1.0 - am
+    ck = (1.0 - af) * beta * dt * dt
+    cc = (1.0 - af) * gamma * dt
+    ta = t + (1.0 - af) * dt
+    c1 = dt * dt * (0.5 - beta)
+    c2 = dt * (1.0 - gamma)
+    for it in range(max_iter):
+        # state at t_{n+1} from the acceleration iterate, then at t_{n+1-af}
+        for li in range(nl):
+            for i in range(1, N):
+                for c in range(2):
+                    xn1 = r0[li, i, c] + dt * v0[li, i, c] + c1 * a0[li, i, c] + dt * dt * beta * an[li, i, c]
+                    vn1 = v0[li, i, c] + c2 * a0[li, i, c] + dt * gamma * an[li, i, c]
+                    ra[li, i, c] = (1.0 - af) * xn1 + af * r0[li, i, c]
+                    va[li, i, c] = (1.0 - af) * vn1 + af * v0[li, i, c]
+            for c in range(2):
+                ra[li, 0, c] = r0[li, 0, c]
+                va[li, 0, c] = 0.0
+        for c in range(2):
+            xn1 = R0[c] + dt * V0[c] + c1 * A0[c] + dt * dt * beta * An[c]
+            vn1 = V0[c] + c2 * A0[c] + dt * gamma * An[c]
+            Ra[c] = (1.0 - af) * xn1 + af * R0[c]
+            Va[c] = (1.0 - af) * vn1 + af * V0[c]
+        for j in range(2):
+            xn1 = wk0[2 * j] + dt * wk0[2 * j + 1] + c1 * wa0[j] + dt * dt * beta * wan[j]
+            vn1 = wk0[2 * j + 1] + c2 * wa0[j] + dt * gamma * wan[j]
+            wka[2 * j] = (1.0 - af) * xn1 + af * wk0[2 * j]
+            wka[2 * j + 1] = (1.0 - af) * vn1 + af * wk0[2 * j + 1]
+        for li in range(nl):
+            for c in range(2):
+                ra[li, N, c] = Ra[c]
+                va[li, N, c] = Va[c]
+        line_forces(P, ra, va, ta, F, M, Ks, Ds, Kn, Cn, T, True)
+        body_hydro(P, Va, wka, ta, Fh, dFdV, dFdw)
+        body_totals(P, F, M, Fh, Mb, Fb)
+        gq, gp, dq, dqd, dp, dpd = wake_rhs(P, wka, ta)
+        # body + wake block (rows X, Y, q, p) and its residual (negated: rb = -G)
+        for x in range(4):
+            rb[x] = 0.0
+            for y in range(4):
+                Jb[x, y] = 0.0
+        AmX = cm * An[0] + am * A0[0]
+        AmY = cm * An[1] + am * A0[1]
+        if lock_body:
+            Jb[0, 0] = 1.0
+            Jb[1, 1] = 1.0
+        else:
+            rb[0] = -(Mb[0, 0] * AmX + Mb[0, 1] * AmY - Fb[0])
+            rb[1] = -(Mb[1, 0] * AmX + Mb[1, 1] * AmY - Fb[1])
+            for x in range(2):
+                for y in range(2):
+                    kxy = 0.0
+                    cxy = dFdV[x, y]
+                    for li in range(nl):
+                        kxy += f * (-Ks[li, N - 1, x, y] + Kn[li, N, x, y])
+                        cxy += f * (-Ds[li, N - 1, x, y] + Cn[li, N, x, y])
+                    Jb[x, y] = cm * Mb[x, y] - ck * kxy - cc * cxy
+                if not lock_wake:
+                    Jb[x, 2] = -ck * dFdw[x, 0]
+                    Jb[x, 3] = -ck * dFdw[x, 1]
+        if lock_wake:
+            Jb[2, 2] = 1.0
+            Jb[3, 3] = 1.0
+        else:
+            qm = cm * wan[0] + am * wa0[0]
+            pm = cm * wan[1] + am * wa0[1]
+            rb[2] = -(qm - Ay * AmY - gq)
+            Jb[2, 2] = cm - ck * dq - cc * dqd
+            Jb[2, 1] = -cm * Ay
+            if inline:
+                rb[3] = -(pm - Ax * AmX - gp)
+                Jb[3, 3] = cm - ck * dp - cc * dpd
+                Jb[3, 0] = -cm * Ax
+            else:
+                Jb[3, 3] = 1.0
+        # lines: block-tridiagonal elimination with 3 RHS (residual, coupling to X, to Y)
+        if ni > 0:
+            for li in range(nl):
+                for k in range(ni):
+                    i = k + 1
+                    amx = cm * an[li, i, 0] + am * a0[li, i, 0]
+                    amy = cm * an[li, i, 1] + am * a0[li, i, 1]
+                    Bm[k, 0, 0] = -(M[li, i, 0, 0] * amx + M[li, i, 0, 1] * amy - F[li, i, 0])
+                    Bm[k, 1, 0] = -(M[li, i, 1, 0] * amx + M[li, i, 1, 1] * amy - F[li, i, 1])
+                    for x in range(2):
+                        Bm[k, x, 1] = 0.0
+                        Bm[k, x, 2] = 0.0
+                        for y in range(2):
+                            kd = -Ks[li, i - 1, x, y] - Ks[li, i, x, y] + Kn[li, i, x, y]
+                            cd = -Ds[li, i - 1, x, y] - Ds[li, i, x, y] + Cn[li, i, x, y]
+                            Dg[k, x, y] = cm * M[li, i, x, y] - ck * kd - cc * cd
+                            off = -ck * Ks[li, i, x, y] - cc * Ds[li, i, x, y]
+                            if k < ni - 1:
+                                Up[k, x, y] = off
+                                Lo[k, x, y] = off
+                            else:
+                                # coupling of the last internal node to the AUV (columns X, Y)
+                                Bm[k, x, 1 + y] = off
+                block_thomas(Dg, Up, Lo, Bm, Xs[li])
+                if not lock_body:
+                    # Schur complement into the AUV rows: J_b,node = f * (-ck Ks - cc Ds)
+                    for x in range(2):
+                        for y in range(2):
+                            cpl = -f * (ck * Ks[li, N - 1, x, y] + cc * Ds[li, N - 1, x, y])
+                            rb[x] -= cpl * Xs[li, ni - 1, y, 0]
+                            for z in range(2):
+                                Jb[x, z] -= cpl * Xs[li, ni - 1, y, 1 + z]
+        db = np.linalg.solve(Jb, rb)
+        if lock_body:
+            db[0] = 0.0
+            db[1] = 0.0
+        if lock_wake:
+            db[2] = 0.0
+            db[3] = 0.0
+        dmax = max(abs(db[0]), abs(db[1]))
+        An[0] += db[0]
+        An[1] += db[1]
+        wan[0] += db[2]
+        wan[1] += db[3]
+        if ni > 0:
+            for li in range(nl):
+                for k in range(ni):
+                    for c in range(2):
+                        dv = Xs[li, k, c, 0] - Xs[li, k, c, 1] * db[0] - Xs[li, k, c, 2] * db[1]
+                        an[li, k + 1, c] += dv
+                        if abs(dv) > dmax:
+                            dmax = abs(dv)
+        if not np.isfinite(dmax):
+            break
+        if dt * dt * beta * dmax < tol and dt * dt * beta * max(abs(db[2]), abs(db[3])) < tol:
+            # accept: update the state to t_{n+1}
+            for li in range(nl):
+                for i in range(1, N):
+                    for c in range(2):
+                        r[li, i, c] = r0[li, i, c] + dt * v0[li, i, c] + c1 * a0[li, i, c] + dt * dt * beta * an[li, i, c]
+                        v[li, i, c] = v0[li, i, c] + c2 * a0[li, i, c] + dt * gamma * an[li, i, c]
+                        a[li, i, c] = an[li, i, c]
+            for c in range(2):
+                R[c] = R0[c] + dt * V0[c] + c1 * A0[c] + dt * dt * beta * An[c]
+                V[c] = V0[c] + c2 * A0[c] + dt * gamma * An[c]
+                A[c] = An[c]
+            for j in range(2):
+                wk[2 * j] = wk0[2 * j] + dt * wk0[2 * j + 1] + c1 * wa0[j] + dt * dt * beta * wan[j]
+                wk[2 * j + 1] = wk0[2 * j + 1] + c2 * wa0[j] + dt * gamma * wan[j]
+                wa[j] = wan[j]
+            for li in range(nl):
+                for c in range(2):
+                    r[li, N, c] = R[c]
+                    v[li, N, c] = V[c]
+                    a[li, N, c] = A[c]
+            return True
+    return False
+
+
+@njit(cache=_CACHE)
+def run_implicit(P, r, v, a, R, V, A, wk, wa, t0, dt, nsteps, out_every, snap_every,
+                 strain_limit, am, af, beta, gamma, tol, max_iter,
+                 F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb, out, tens, snap_r, snap_T):
+    """Integrate ``nsteps`` generalised-alpha steps of ``dt`` [s]; records like run_explicit.
+
+    Returns (status, time of failure or end, number of sub-stepped steps).
+    """
+    lock_wake = int(P[I_HMODEL]) != 2
+    t = t0
+    k_out = 0
+    k_snap = 0
+    n_sub = 0
+    for step in range(nsteps + 1):
+        if step % out_every == 0:
+            emax = record(P, r, v, R, V, wk, t, k_out, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw,
+                          Mb, Fb, out, tens)
+            k_out += 1
+            st = _bad(R, V, wk, emax, strain_limit)
+            if st != OK:
+                return st, t, n_sub
+        if step % snap_every == 0:
+            line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
+            _snapshot(r, T, k_snap, snap_r, snap_T)
+            k_snap += 1
+        if step == nsteps:
+            break
+        ok = galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, False,
+                         lock_wake, tol, max_iter, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb)
+        if not ok:
+            n_sub += 1
+            nsub = 2
+            while not ok and nsub <= 64:
+                # restart the step as nsub sub-steps from the saved state
+                rs, vs, as_ = r.copy(), v.copy(), a.copy()
+                Rs, Vs, As = R.copy(), V.copy(), A.copy()
+                ws, was = wk.copy(), wa.copy()
+                ok = True
+                h = dt / nsub
+                for j in range(nsub):
+                    if not galpha_step(P, r, v, a, R, V, A, wk, wa, t + j * h, h, am, af, beta,
+                                       gamma, False, lock_wake, tol, max_iter, F, M, Ks, Ds, Kn,
+                                       Cn, T, Fh, dFdV, dFdw, Mb, Fb):
+                        ok = False
+                        break
+                if not ok:
+                    r[:] = rs
+                    v[:] = vs
+                    a[:] = as_
+                    R[:] = Rs
+                    V[:] = Vs
+                    A[:] = As
+                    wk[:] = ws
+                    wa[:] = was
+                    nsub *= 2
+            if not ok:
+                return NEWTON, t, n_sub
+        t = t0 + (step + 1) * dt
+    return OK, t, n_sub

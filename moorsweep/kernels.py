@@ -1,0 +1,303 @@
+"""Compiled force kernels: lumped-mass cables, AUV hydrodynamics, wake oscillators.
+
+Everything here is plain numpy arrays in, arrays out, compiled with numba (on-disk cache, so
+parallel workers and later runs reuse the machine code).  SI units; 2-D, x along the current,
+y up.  Array layout:
+
+* ``r, v`` : (n_lines, N+1, 2) node positions [m] and velocities [m/s]; node 0 is the anchor
+  (fixed), node N the fairlead, which moves with the AUV centre.
+* ``R, V`` : (2,) AUV slice position and velocity; ``wk`` : (4,) wake states (q, dq/dt, p, dp/dt).
+
+Cable formulation (MoorDyn v2 ``Line::getStateDeriv``, transcribed in
+../shared/references/moordyn-moorpy.md section 2; Hall & Goupee 2015), per line:
+
+* tension ``T = EA (l_s - l)/l`` along the segment when stretched, 0 when slack (Hu 2025 eq. for
+  T = f(eps), "T_i = 0" for eps < 0);
+* internal damping ``C = BA (dl_s/dt)/l``, applied also on slack segments (as MoorDyn does);
+* node mass from half segments, ``m_i = w (l_{i-1} + l_i)/2`` (Hu 2025 section 2.2.3), added mass
+  ``rho V_i [Can (I - q q^T) + Cat q q^T]`` with ``Can = k = 1`` (Hu 2025 section 2.2.2), node
+  tangent ``q_i`` from ``r_{i+1} - r_{i-1}``;
+* wet weight ``-(m_i - rho V_i) g`` (Hu 2025 B_i + G_i);
+* drag on the velocity relative to the current: normal ``1/2 rho Cdn d l |v_n| v_n``, tangential
+  ``1/2 rho Cdt pi d l |v_t| v_t`` (Hu 2025 D_ni, D_ti; MoorDyn item 6);
+* seabed: vertical spring-damper ``[(y_bed - y) kBot - dy/dt cBot] d l`` on nodes below the bed
+  (MoorDyn item 8, without friction).
+
+AUV slice (viv-rom.md section 1.7): drag and lift on the relative velocity
+``U_rel = U e_x - V``: ``F = 1/2 rho D s |U_rel| [C_D U_rel + C_L e_z x U_rel]`` with
+``C_D = C_D0 + (C_D'/2) p`` and ``C_L = (C_L0/2) q``; added mass enters the mass matrix.
+Wake oscillators (Facchinetti et al. 2004; in-line at 2 Omega_f after Srinil & Zanganeh 2012)::
+
+    q'' + eps_y Om (q^2 - 1) q' + Om^2 q = (A_y / D) Y''
+    p'' + 2 eps_x Om (p^2 - 1) p' + 4 Om^2 p = (A_x / D) X''
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from moorsweep.model import (
+    I_AX, I_AY, I_BA, I_BNET, I_CAN, I_CAT, I_CBOT, I_CD, I_CDN, I_CDOSC, I_CDT, I_CL0, I_D,
+    I_DB, I_EA, I_EPSX, I_EPSY, I_FRAC, I_G, I_HMODEL, I_INLINE, I_KBOT, I_L, I_MAB, I_MB, I_N,
+    I_RAMP, I_RHO, I_SPAN, I_ST, I_U, I_W, I_YBED,
+)
+
+_CACHE = True
+
+
+@njit(cache=_CACHE)
+def current_at(P, t):
+    """Current velocity [m/s] at time t [s], ramped linearly over P[I_RAMP] seconds."""
+    u = P[I_U]
+    ramp = P[I_RAMP]
+    if ramp > 0.0 and t < ramp:
+        return u * max(t, 0.0) / ramp
+    return u
+
+
+@njit(cache=_CACHE)
+def line_forces(P, r, v, t, F, M, Kseg, Dseg, Kn, Cn, Tseg, jac):
+    """Forces, mass matrices and (optionally) Jacobians of all cable nodes.
+
+    Fills ``F[l, i]`` [N] and ``M[l, i]`` [kg] for nodes i = 1..N (node N is the fairlead),
+    ``Tseg[l, s]`` [N] the elastic tension of segment s (nodes s, s+1).  With ``jac``:
+    ``Kseg[l, s]`` = dS/dr_{s+1} and ``Dseg[l, s]`` = dS/dv_{s+1} where S is the segment force
+    acting on node s (node s+1 gets -S); ``Kn, Cn`` the node-local stiffness and damping
+    (dF_i/dr_i, dF_i/dv_i) from seabed and drag.  Returns the largest strain [-].
+    """
+    nl = r.shape[0]
+    N = r.shape[1] - 1
+    rho = P[I_RHO]
+    g = P[I_G]
+    l0 = P[I_L] / N
+    w = P[I_W]
+    d = P[I_D]
+    area = np.pi * d * d / 4.0
+    EA = P[I_EA]
+    BA = P[I_BA]
+    U = current_at(P, t)
+    ybed = P[I_YBED]
+    kb = P[I_KBOT]
+    cb = P[I_CBOT]
+    cdn = P[I_CDN]
+    cdt = P[I_CDT]
+    can = P[I_CAN]
+    cat = P[I_CAT]
+    emax = -1.0
+    for li in range(nl):
+        for i in range(N + 1):
+            F[li, i, 0] = 0.0
+            F[li, i, 1] = 0.0
+        # segments
+        for s in range(N):
+            dx = r[li, s + 1, 0] - r[li, s, 0]
+            dy = r[li, s + 1, 1] - r[li, s, 1]
+            ls = np.sqrt(dx * dx + dy * dy)
+            qx = dx / ls
+            qy = dy / ls
+            dvx = v[li, s + 1, 0] - v[li, s, 0]
+            dvy = v[li, s + 1, 1] - v[li, s, 1]
+            lsdot = qx * dvx + qy * dvy
+            strain = (ls - l0) / l0
+            if strain > emax:
+                emax = strain
+            taut = strain > 0.0
+            Tm = EA * strain if taut else 0.0
+            Tseg[li, s] = Tm
+            Cm = BA * lsdot / l0
+            S = Tm + Cm
+            F[li, s, 0] += S * qx
+            F[li, s, 1] += S * qy
+            F[li, s + 1, 0] -= S * qx
+            F[li, s + 1, 1] -= S * qy
+            if jac:
+                # d(S q)/d r_{s+1} = q (dS/dr)^T + S (I - q q^T)/ls
+                kt = EA / l0 if taut else 0.0
+                px = dvx - lsdot * qx  # (I - q q^T) dv
+                py = dvy - lsdot * qy
+                c1 = BA / l0 / ls
+                gx = kt * qx + c1 * px
+                gy = kt * qy + c1 * py
+                sl = S / ls
+                Kseg[li, s, 0, 0] = qx * gx + sl * (1.0 - qx * qx)
+                Kseg[li, s, 0, 1] = qx * gy - sl * qx * qy
+                Kseg[li, s, 1, 0] = qy * gx - sl * qx * qy
+                Kseg[li, s, 1, 1] = qy * gy + sl * (1.0 - qy * qy)
+                cba = BA / l0
+                Dseg[li, s, 0, 0] = cba * qx * qx
+                Dseg[li, s, 0, 1] = cba * qx * qy
+                Dseg[li, s, 1, 0] = cba * qx * qy
+                Dseg[li, s, 1, 1] = cba * qy * qy
+        # nodes 1..N
+        for i in range(1, N + 1):
+            if i < N:
+                tx = r[li, i + 1, 0] - r[li, i - 1, 0]
+                ty = r[li, i + 1, 1] - r[li, i - 1, 1]
+                ln = l0
+            else:
+                tx = r[li, N, 0] - r[li, N - 1, 0]
+                ty = r[li, N, 1] - r[li, N - 1, 1]
+                ln = 0.5 * l0
+            tn = np.sqrt(tx * tx + ty * ty)
+            tx /= tn
+            ty /= tn
+            m = w * ln
+            vol = area * ln
+            ma_n = rho * vol * can
+            ma_t = rho * vol * cat
+            M[li, i, 0, 0] = m + ma_n * (1.0 - tx * tx) + ma_t * tx * tx
+            M[li, i, 0, 1] = -ma_n * tx * ty + ma_t * tx * ty
+            M[li, i, 1, 0] = M[li, i, 0, 1]
+            M[li, i, 1, 1] = m + ma_n * (1.0 - ty * ty) + ma_t * ty * ty
+            # wet weight
+            F[li, i, 1] -= g * (m - rho * vol)
+            # drag on relative velocity
+            ux = U - v[li, i, 0]
+            uy = -v[li, i, 1]
+            uq = ux * tx + uy * ty
+            vqx = uq * tx
+            vqy = uq * ty
+            vpx = ux - vqx
+            vpy = uy - vqy
+            vp = np.sqrt(vpx * vpx + vpy * vpy)
+            vq = abs(uq)
+            kn = 0.5 * rho * cdn * d * ln
+            kt = 0.5 * rho * cdt * np.pi * d * ln
+            F[li, i, 0] += kn * vp * vpx + kt * vq * vqx
+            F[li, i, 1] += kn * vp * vpy + kt * vq * vqy
+            if jac:
+                for a in range(2):
+                    for b in range(2):
+                        Kn[li, i, a, b] = 0.0
+                        Cn[li, i, a, b] = 0.0
+                # d(|vp| vp)/dv = -(|vp| I + vp vp^T/|vp|) P,  P = I - t t^T (tangent held)
+                pxx = 1.0 - tx * tx
+                pxy = -tx * ty
+                pyy = 1.0 - ty * ty
+                ax = vpx / vp if vp > 1e-12 else 0.0
+                ay = vpy / vp if vp > 1e-12 else 0.0
+                gxx = vp + vp * ax * ax
+                gxy = vp * ax * ay
+                gyy = vp + vp * ay * ay
+                Cn[li, i, 0, 0] -= kn * (gxx * pxx + gxy * pxy)
+                Cn[li, i, 0, 1] -= kn * (gxx * pxy + gxy * pyy)
+                Cn[li, i, 1, 0] -= kn * (gxy * pxx + gyy * pxy)
+                Cn[li, i, 1, 1] -= kn * (gxy * pxy + gyy * pyy)
+                # tangential: d(|uq| uq t)/dv = -2 |uq| t t^T
+                Cn[li, i, 0, 0] -= 2.0 * kt * vq * tx * tx
+                Cn[li, i, 0, 1] -= 2.0 * kt * vq * tx * ty
+                Cn[li, i, 1, 0] -= 2.0 * kt * vq * tx * ty
+                Cn[li, i, 1, 1] -= 2.0 * kt * vq * ty * ty
+            # seabed contact
+            pen = ybed - r[li, i, 1]
+            if pen > 0.0:
+                F[li, i, 1] += (pen * kb - v[li, i, 1] * cb) * d * ln
+                if jac:
+                    Kn[li, i, 1, 1] -= kb * d * ln
+                    Cn[li, i, 1, 1] -= cb * d * ln
+    return emax
+
+
+@njit(cache=_CACHE)
+def body_hydro(P, V, wk, t, Fh, dFdV, dFdw):
+    """Hydrodynamic force on the AUV slice [N], without added mass (which is in the mass matrix).
+
+    Returns the force in ``Fh``; ``dFdV`` (2x2) its derivative with respect to the slice
+    velocity and ``dFdw`` (2x2) with respect to (q, p).
+    """
+    for a in range(2):
+        Fh[a] = 0.0
+        for b in range(2):
+            dFdV[a, b] = 0.0
+            dFdw[a, b] = 0.0
+    model = int(P[I_HMODEL])
+    if model == 0:
+        return
+    U = current_at(P, t)
+    ux = U - V[0]
+    uy = -V[1]
+    un = np.sqrt(ux * ux + uy * uy)
+    k = 0.5 * P[I_RHO] * P[I_DB] * P[I_SPAN]
+    cd = P[I_CD]
+    cl = 0.0
+    if model == 2:
+        cl = 0.5 * P[I_CL0] * wk[0]
+        if P[I_INLINE] > 0.0:
+            cd += 0.5 * P[I_CDOSC] * wk[2]
+    # g(u) = |u| (cd u + cl J u), J u = (-uy, ux)
+    gx = cd * ux - cl * uy
+    gy = cd * uy + cl * ux
+    Fh[0] = k * un * gx
+    Fh[1] = k * un * gy
+    if un > 1e-12:
+        ex = ux / un
+        ey = uy / un
+        # dg/du = (g/|u|) e^T |u| ... = g e^T + |u| (cd I + cl J)
+        dFdV[0, 0] = -k * (gx * ex + un * cd)
+        dFdV[0, 1] = -k * (gx * ey - un * cl)
+        dFdV[1, 0] = -k * (gy * ex + un * cl)
+        dFdV[1, 1] = -k * (gy * ey + un * cd)
+    if model == 2:
+        dFdw[0, 0] = k * un * (-0.5 * P[I_CL0] * uy)
+        dFdw[1, 0] = k * un * (0.5 * P[I_CL0] * ux)
+        if P[I_INLINE] > 0.0:
+            dFdw[0, 1] = k * un * 0.5 * P[I_CDOSC] * ux
+            dFdw[1, 1] = k * un * 0.5 * P[I_CDOSC] * uy
+
+
+@njit(cache=_CACHE)
+def wake_rhs(P, wk, t):
+    """Wake-oscillator right-hand sides without the structure coupling.
+
+    Returns (Gq, Gp, dGq/dq, dGq/dq', dGp/dp, dGp/dp') where q'' = Gq + (A_y/D) Y'' and
+    p'' = Gp + (A_x/D) X''.  Zero when the model has no wake.
+    """
+    if int(P[I_HMODEL]) != 2:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    om = 2.0 * np.pi * P[I_ST] * abs(current_at(P, t)) / P[I_DB]
+    q, qd, p, pd = wk[0], wk[1], wk[2], wk[3]
+    ey = P[I_EPSY]
+    gq = -ey * om * (q * q - 1.0) * qd - om * om * q
+    dq = -2.0 * ey * om * q * qd - om * om
+    dqd = -ey * om * (q * q - 1.0)
+    if P[I_INLINE] > 0.0:
+        ex = P[I_EPSX]
+        gp = -2.0 * ex * om * (p * p - 1.0) * pd - 4.0 * om * om * p
+        dp = -4.0 * ex * om * p * pd - 4.0 * om * om
+        dpd = -2.0 * ex * om * (p * p - 1.0)
+    else:
+        gp = 0.0
+        dp = 0.0
+        dpd = 0.0
+    return gq, gp, dq, dqd, dp, dpd
+
+
+@njit(cache=_CACHE)
+def body_totals(P, F, M, Fh, Mb, Fb):
+    """Mass matrix ``Mb`` [kg] and force ``Fb`` [N] of the slice, cables' end nodes included.
+
+    The slice carries ``slice_fraction`` of every line's fairlead-node force and inertia
+    (Hu 2025: (F1 + F2)/7), plus its net buoyancy and the hydrodynamic force.
+    """
+    N = F.shape[1] - 1
+    f = P[I_FRAC]
+    mb = P[I_MB] + P[I_MAB]
+    Mb[0, 0] = mb
+    Mb[0, 1] = 0.0
+    Mb[1, 0] = 0.0
+    Mb[1, 1] = mb
+    Fb[0] = Fh[0]
+    Fb[1] = Fh[1] + P[I_BNET]
+    for li in range(F.shape[0]):
+        for a in range(2):
+            Fb[a] += f * F[li, N, a]
+            for b in range(2):
+                Mb[a, b] += f * M[li, N, a, b]
+
+
+@njit(cache=_CACHE)
+def solve2(A, b0, b1):
+    """Solve a 2x2 system A x = (b0, b1)."""
+    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    return (A[1, 1] * b0 - A[0, 1] * b1) / det, (A[0, 0] * b1 - A[1, 0] * b0) / det

@@ -1,0 +1,209 @@
+"""Plain physical parameters of one coupled system, independent of any file format.
+
+:class:`SystemParams` is what the numerical core consumes.  It is filled in from a validated
+case file by :mod:`moorsweep.config` (``Case.to_params()``), but can be built directly in Python
+for tests and scripting.  All quantities are SI.  Coordinates are 2-D: ``x`` horizontal, in the
+direction of the current; ``y`` vertical, positive up.  The AUV is released at ``release``.
+
+The packed vector :func:`pack` is how parameters enter the compiled (numba) kernels; the index
+constants ``I_*`` name its entries.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+HYDRO_MODELS = {"none": 0, "morison": 1, "wake2dof": 2}
+
+# indices into the packed parameter vector
+(
+    I_RHO, I_G, I_U, I_RAMP, I_YBED, I_KBOT, I_CBOT,
+    I_L, I_N, I_W, I_D, I_EA, I_BA, I_CDN, I_CDT, I_CAN, I_CAT,
+    I_MB, I_MAB, I_DB, I_SPAN, I_FRAC, I_BNET,
+    I_HMODEL, I_CD, I_CL0, I_EPSY, I_AY, I_INLINE, I_CDOSC, I_EPSX, I_AX, I_ST,
+    I_XREL, I_YREL, I_NPAR,
+) = range(36)
+
+
+@dataclass(frozen=True)
+class SystemParams:
+    """Physical parameters of the moored-AUV system (SI units throughout).
+
+    Parameters
+    ----------
+    anchors : array (n_lines, 2)
+        Anchor positions [m]; each line runs from its anchor to the AUV centre.
+    release : tuple
+        AUV release point [m] (Hu 2025: (0, 0)).
+    rho, g : float
+        Water density [kg/m^3] and gravity [m/s^2].
+    current, current_ramp : float
+        Uniform current [m/s] in +x and the time [s] over which it ramps up linearly (0 = step).
+    seabed_y, seabed_stiffness, seabed_damping : float
+        Seabed elevation [m]; contact stiffness [Pa/m] and damping [Pa s/m] per unit of contact
+        area d*l (MoorDyn kBot, cBot).
+    length, segments, mass_per_length, cable_diameter, axial_stiffness : float, int
+        Unstretched length [m], segments per line [-], mass per length [kg/m], diameter [m], EA [N].
+    damping_ratio : float
+        Axial internal damping as the ratio of critical of one segment (MoorDyn BA = -zeta):
+        BA = zeta * (L/N) * sqrt(EA w) [N s].
+    cdn, cdt, can, cat : float
+        Normal / tangential drag coefficients (on d and pi d) and added-mass coefficients [-].
+    body_mass, body_diameter, body_span, slice_fraction, net_buoyancy : float
+        Slice mass [kg], AUV diameter [m], slice span [m], fraction of the cable force the slice
+        carries (Hu 2025: 1/7) [-], net buoyancy of the slice [N] (up).
+    body_ca : float
+        Added-mass coefficient of the AUV section [-] (potential flow: 1).
+    hydro_model : str
+        ``none`` (no force on the AUV), ``morison`` (drag + added mass), ``wake2dof`` (morison +
+        cross-flow and in-line wake oscillators, viv-rom.md section 1.7).
+    cd, cl0, eps_y, a_y, q0 : float
+        Mean drag coefficient; lift amplitude C_L0 (C_L = C_L0 q / 2); cross-flow van der Pol
+        epsilon and acceleration coupling A; initial q.
+    inline_wake, cd_osc, eps_x, a_x, p0 : bool, float
+        In-line oscillator p at twice the shedding frequency: on/off, C_D' (C_D += C_D' p / 2),
+        epsilon, coupling, initial p.
+    strouhal : float
+        Strouhal number St [-]; Omega_f = 2 pi St U / D.
+    """
+
+    anchors: np.ndarray
+    release: tuple[float, float] = (0.0, 0.0)
+    rho: float = 1025.0
+    g: float = 9.81
+    current: float = 0.0809
+    current_ramp: float = 0.0
+    seabed_y: float = -8.0
+    seabed_stiffness: float = 3.0e6
+    seabed_damping: float = 3.0e5
+    length: float = 12.0
+    segments: int = 20
+    mass_per_length: float = 1.56
+    cable_diameter: float = 0.02
+    axial_stiffness: float = 1.0e7
+    damping_ratio: float = 1.0
+    cdn: float = 1.2
+    cdt: float = 0.008
+    can: float = 1.0
+    cat: float = 0.0
+    body_mass: float = 1438.0 / 7.0
+    body_diameter: float = 0.534
+    body_span: float = 1.0
+    body_ca: float = 1.0
+    slice_fraction: float = 1.0 / 7.0
+    net_buoyancy: float = 49.0
+    hydro_model: str = "wake2dof"
+    cd: float = 1.2
+    cl0: float = 0.3
+    eps_y: float = 0.3
+    a_y: float = 12.0
+    q0: float = 0.1
+    inline_wake: bool = True
+    cd_osc: float = 0.2
+    eps_x: float = 0.3
+    a_x: float = 12.0
+    p0: float = 0.1
+    strouhal: float = 0.2
+    extra: dict = field(default_factory=dict)
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def n_lines(self) -> int:
+        """Number of mooring lines [-]."""
+        return int(np.asarray(self.anchors).shape[0])
+
+    @property
+    def body_added_mass(self) -> float:
+        """Added mass of the slice, C_a rho pi D^2/4 span [kg]."""
+        return self.body_ca * self.rho * np.pi * self.body_diameter**2 / 4.0 * self.body_span
+
+    @property
+    def displaced_mass(self) -> float:
+        """Mass of water displaced by the slice, rho pi D^2/4 span [kg]."""
+        return self.rho * np.pi * self.body_diameter**2 / 4.0 * self.body_span
+
+    @property
+    def mass_ratio(self) -> float:
+        """m* = slice mass / displaced mass [-]."""
+        return self.body_mass / self.displaced_mass
+
+    @property
+    def internal_damping(self) -> float:
+        """BA = zeta (L/N) sqrt(EA w) [N s] (MoorDyn, Line.cpp)."""
+        return self.damping_ratio * self.length / self.segments * np.sqrt(
+            self.axial_stiffness * self.mass_per_length
+        )
+
+    @property
+    def cable_wet_weight(self) -> float:
+        """Wet weight per unit length of the cable [N/m]."""
+        area = np.pi * self.cable_diameter**2 / 4.0
+        return (self.mass_per_length - self.rho * area) * self.g
+
+    def shedding_omega(self, u: float | None = None) -> float:
+        """Strouhal angular frequency Omega_f = 2 pi St U / D [rad/s]."""
+        u = self.current if u is None else u
+        return 2.0 * np.pi * self.strouhal * abs(u) / self.body_diameter
+
+    def axial_omega_max(self) -> float:
+        """Highest axial angular frequency of a line, 2 (N/L) sqrt(EA/w) [rad/s].
+
+        From MoorDyn's troubleshooting guide (moordyn-moorpy.md section 2, item 13): the explicit
+        time step must resolve it.
+        """
+        return 2.0 * self.segments / self.length * np.sqrt(self.axial_stiffness / self.mass_per_length)
+
+    def explicit_dt_limit(self) -> float:
+        """Largest stable RK4 step [s] for the cable's axial modes.
+
+        RK4's real-axis stability limit is |z| <= 2.785; with critical segment damping
+        (zeta = 1) the top mode is a double real eigenvalue -omega (moordyn-moorpy.md section
+        4.2), so dt <= 2.785 / omega_max; seabed contact adds omega = sqrt(kBot d l / m_node).
+        """
+        l0 = self.length / self.segments
+        m_node = self.mass_per_length * l0
+        w_bed = np.sqrt(self.seabed_stiffness * self.cable_diameter * l0 / m_node)
+        return 2.785 / max(self.axial_omega_max(), w_bed)
+
+
+def pack(p: SystemParams) -> np.ndarray:
+    """Pack :class:`SystemParams` into the float vector read by the compiled kernels."""
+    v = np.zeros(I_NPAR)
+    v[I_RHO] = p.rho
+    v[I_G] = p.g
+    v[I_U] = p.current
+    v[I_RAMP] = p.current_ramp
+    v[I_YBED] = p.seabed_y
+    v[I_KBOT] = p.seabed_stiffness
+    v[I_CBOT] = p.seabed_damping
+    v[I_L] = p.length
+    v[I_N] = p.segments
+    v[I_W] = p.mass_per_length
+    v[I_D] = p.cable_diameter
+    v[I_EA] = p.axial_stiffness
+    v[I_BA] = p.internal_damping
+    v[I_CDN] = p.cdn
+    v[I_CDT] = p.cdt
+    v[I_CAN] = p.can
+    v[I_CAT] = p.cat
+    v[I_MB] = p.body_mass
+    v[I_MAB] = p.body_added_mass
+    v[I_DB] = p.body_diameter
+    v[I_SPAN] = p.body_span
+    v[I_FRAC] = p.slice_fraction
+    v[I_BNET] = p.net_buoyancy
+    v[I_HMODEL] = HYDRO_MODELS[p.hydro_model]
+    v[I_CD] = p.cd
+    v[I_CL0] = p.cl0 if p.hydro_model == "wake2dof" else 0.0
+    v[I_EPSY] = p.eps_y
+    v[I_AY] = p.a_y
+    v[I_INLINE] = 1.0 if (p.inline_wake and p.hydro_model == "wake2dof") else 0.0
+    v[I_CDOSC] = p.cd_osc
+    v[I_EPSX] = p.eps_x
+    v[I_AX] = p.a_x
+    v[I_ST] = p.strouhal
+    v[I_XREL] = p.release[0]
+    v[I_YREL] = p.release[1]
+    return v

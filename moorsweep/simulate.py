@@ -1,0 +1,153 @@
+"""Run one coupled simulation: statics, initial state, time integration, results as arrays.
+
+Pure numerics (numpy + the compiled kernels): no file formats, tables or plotting here.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from moorsweep.errors import SolverError
+from moorsweep.integrate import (
+    N_OUT, OUT_COLUMNS, STATUS_REASON, Work, accelerations, alpha_parameters, run_explicit,
+    run_implicit,
+)
+from moorsweep.model import SystemParams, pack
+from moorsweep.statics import Statics, compute_statics
+
+INTEGRATORS = ("implicit", "explicit")
+INITIAL_STATES = ("held", "equilibrium")
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Numerical settings of one run.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time [s] (Hu 2025: 700 s).
+    integrator : str
+        ``implicit`` (generalised-alpha, default) or ``explicit`` (RK4 reference).
+    dt : float or None
+        Time step [s]; None picks ``dt_implicit`` capped at T_St/200 for ``implicit`` and
+        0.5 x the RK4 stability limit for ``explicit``.
+    output_dt, snapshot_dt : float
+        Sampling interval of the time series and of the cable snapshots [s].
+    initial : str
+        ``held``: AUV held at the release point with the cables in static equilibrium, then
+        released (Hu 2025); ``equilibrium``: start at rest at the static equilibrium of the
+        whole system.
+    rho_inf : float
+        Spectral radius at infinite frequency of the generalised-alpha scheme [-]; < 1 damps
+        the unresolved axial modes (assumed 0.6).
+    newton_tol : float
+        Newton convergence: position correction below this [m].
+    strain_limit : float
+        Strain beyond which the run is declared diverged [-].
+    """
+
+    duration: float = 700.0
+    integrator: str = "implicit"
+    dt: float | None = None
+    output_dt: float = 0.25
+    snapshot_dt: float = 10.0
+    initial: str = "held"
+    rho_inf: float = 0.6
+    newton_tol: float = 1e-9
+    max_newton: int = 12
+    strain_limit: float = 0.5
+    dt_implicit: float = 0.05
+    shedding_steps: float = 200.0
+
+
+def choose_dt(p: SystemParams, s: SolverSettings) -> float:
+    """The time step [s] a run will use (see :class:`SolverSettings`)."""
+    if s.dt is not None:
+        return float(s.dt)
+    if s.integrator == "explicit":
+        return 0.5 * p.explicit_dt_limit()
+    om = p.shedding_omega()
+    dt = s.dt_implicit
+    if om > 0:
+        dt = min(dt, 2.0 * np.pi / om / s.shedding_steps)
+    return dt
+
+
+@dataclass
+class SimResult:
+    """Outputs of one run (SI units)."""
+
+    series: dict  # name -> array over output times (see integrate.OUT_COLUMNS)
+    fairlead_tension: np.ndarray  # (n_out, n_lines) [N]
+    snapshot_t: np.ndarray  # (n_snap,) [s]
+    snapshot_r: np.ndarray  # (n_snap, n_lines, N+1, 2) [m]
+    snapshot_tension: np.ndarray  # (n_snap, n_lines, N+1) [N]
+    statics: Statics
+    dt: float
+    wall_s: float
+    n_substeps: int = 0
+    info: dict = field(default_factory=dict)
+
+
+def simulate(p: SystemParams, s: SolverSettings) -> SimResult:
+    """Simulate ``p`` with settings ``s``; raises :class:`SolverError` on divergence."""
+    if s.integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}")
+    if s.initial not in INITIAL_STATES:
+        raise ValueError(f"initial must be one of {INITIAL_STATES}")
+    t_wall = time.perf_counter()
+    P = pack(p)
+    nl, N = p.n_lines, p.segments
+    st = compute_statics(p)
+    s0 = (st.held if s.initial == "held" else st.equilibrium).copy()
+    s0.v[:] = 0.0
+    s0.V[:] = 0.0
+    if p.hydro_model == "wake2dof":
+        s0.wk[:] = [p.q0, 0.0, p.p0 if p.inline_wake else 0.0, 0.0]
+    else:
+        s0.wk[:] = 0.0
+    dt = choose_dt(p, s)
+    nsteps = int(round(s.duration / dt))
+    out_every = max(1, int(round(s.output_dt / dt)))
+    snap_every = max(1, int(round(s.snapshot_dt / dt)))
+    n_out = nsteps // out_every + 1
+    n_snap = nsteps // snap_every + 1
+    out = np.full((n_out, N_OUT), np.nan)
+    tens = np.full((n_out, nl), np.nan)
+    snap_r = np.full((n_snap, nl, N + 1, 2), np.nan)
+    snap_T = np.full((n_snap, nl, N + 1), np.nan)
+    w = Work(nl, N)
+    r, v, R, V, wk = s0.r, s0.v, s0.R, s0.V, s0.wk
+    if s.integrator == "explicit":
+        status, t_end = run_explicit(P, r, v, R, V, wk, 0.0, dt, nsteps, out_every, snap_every,
+                                     s.strain_limit, *w.args(), out, tens, snap_r, snap_T)
+        n_sub = 0
+    else:
+        a = np.zeros_like(r)
+        A = np.zeros(2)
+        wa = np.zeros(2)
+        accelerations(P, r, v, R, V, wk, 0.0, *w.args(), a, A, wa, False,
+                      p.hydro_model != "wake2dof")
+        am, af, beta, gamma = alpha_parameters(s.rho_inf)
+        status, t_end, n_sub = run_implicit(
+            P, r, v, a, R, V, A, wk, wa, 0.0, dt, nsteps, out_every, snap_every, s.strain_limit,
+            am, af, beta, gamma, s.newton_tol, s.max_newton, *w.args(), out, tens, snap_r, snap_T)
+    if status != 0:
+        raise SolverError(STATUS_REASON[status], t_end)
+    series = {name: out[:, j] for j, name in enumerate(OUT_COLUMNS)}
+    series["fairlead_slack"] = series["fairlead_slack"] > 0.5
+    return SimResult(
+        series=series,
+        fairlead_tension=tens,
+        snapshot_t=np.arange(n_snap) * snap_every * dt,
+        snapshot_r=snap_r,
+        snapshot_tension=snap_T,
+        statics=st,
+        dt=dt,
+        wall_s=time.perf_counter() - t_wall,
+        n_substeps=int(n_sub),
+    )

@@ -1,0 +1,189 @@
+"""Static equilibria and linearised natural periods of the moored system.
+
+Equilibria are found by pseudo-transient continuation (Kelley & Keyes 1998): implicit
+(backward-Euler) pseudo-time steps from rest, ``(M/h^2 - K) dx = F``, with the pseudo step h
+growing geometrically until the update is a plain Newton step.  The mass term regularises the
+slack-cable and seabed-contact states where the static Jacobian is singular.  The forces are
+the dynamic ones of :mod:`moorsweep.kernels` at zero velocity (so the current's drag on the
+cables and the mean drag ``1/2 rho C_D D U^2`` on the AUV are included; the wake oscillators are
+held at q = p = 0).
+
+Natural periods: the quasi-static mooring stiffness of the slice, K_ij = -dF_i/dx_j, from
+central differences of the cable equilibrium about the static AUV position (as MoorPy's
+``getCoupledStiffness`` does), with the slice's mass, added mass and its share of the fairlead
+node masses; T = 2 pi / sqrt(eig(M^-1 K)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from moorsweep.errors import SolverError
+from moorsweep.integrate import Work, galpha_step
+from moorsweep.kernels import body_hydro, body_totals, line_forces
+from moorsweep.model import SystemParams, pack
+
+# pseudo-transient continuation schedule
+PTC_H0 = 0.05  # first pseudo step [s]
+PTC_GROWTH = 1.6  # growth per accepted step [-]
+PTC_HMAX = 200.0  # largest pseudo step [s]; beyond it the mass term no longer matters
+PTC_TOL = 1e-10  # converged when a step moves no node by more than this [m]
+PTC_MAX_STEPS = 4000
+STIFFNESS_DX = 1e-3  # displacement for the finite-difference stiffness [m]
+
+
+def initial_line_shape(anchor, fairlead, length: float, segments: int, seabed_y: float):
+    """Nodes (N+1, 2) of a first guess: a V with the cable's arc length, clipped at the seabed."""
+    a = np.asarray(anchor, float)
+    b = np.asarray(fairlead, float)
+    chord = np.linalg.norm(b - a)
+    mid = 0.5 * (a + b)
+    if chord >= length:
+        pts = [a, b]
+    else:
+        lo, hi = 0.0, length
+        for _ in range(100):  # bisection on the sag of the V's apex
+            h = 0.5 * (lo + hi)
+            p = mid - np.array([0.0, h])
+            if np.linalg.norm(p - a) + np.linalg.norm(b - p) > length:
+                hi = h
+            else:
+                lo = h
+        pts = [a, mid - np.array([0.0, lo]), b]
+    pts = np.array(pts)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    u = np.linspace(0.0, s[-1], segments + 1)
+    nodes = np.column_stack([np.interp(u, s, pts[:, 0]), np.interp(u, s, pts[:, 1])])
+    nodes[:, 1] = np.maximum(nodes[:, 1], seabed_y)
+    nodes[0] = a
+    nodes[-1] = b
+    return nodes
+
+
+@dataclass
+class State:
+    """Positions and velocities of the whole system (see :mod:`moorsweep.kernels` layout)."""
+
+    r: np.ndarray
+    v: np.ndarray
+    R: np.ndarray
+    V: np.ndarray
+    wk: np.ndarray
+
+    def copy(self) -> "State":
+        return State(self.r.copy(), self.v.copy(), self.R.copy(), self.V.copy(), self.wk.copy())
+
+
+def initial_guess(p: SystemParams, body=None) -> State:
+    """Rest state with V-shaped lines from each anchor to the AUV at ``body`` (default release)."""
+    R = np.array(p.release if body is None else body, float)
+    nl, N = p.n_lines, p.segments
+    r = np.zeros((nl, N + 1, 2))
+    for li, anc in enumerate(np.asarray(p.anchors, float)):
+        r[li] = initial_line_shape(anc, R, p.length, N, p.seabed_y)
+    return State(r, np.zeros_like(r), R, np.zeros(2), np.zeros(4))
+
+
+def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, work=None) -> State:
+    """Static equilibrium from ``state`` (AUV held where it is if ``lock_body``)."""
+    P = pack(p) if P is None else P
+    nl, N = p.n_lines, p.segments
+    work = Work(nl, N) if work is None else work
+    s = state.copy()
+    s.v[:] = 0.0
+    s.V[:] = 0.0
+    s.wk[:] = 0.0
+    a = np.zeros_like(s.r)
+    A = np.zeros(2)
+    wa = np.zeros(2)
+    h = PTC_H0
+    t_eval = 1e9  # any time after the current ramp
+    for _ in range(PTC_MAX_STEPS):
+        r_old = s.r.copy()
+        R_old = s.R.copy()
+        ok = galpha_step(P, s.r, s.v, a, s.R, s.V, A, s.wk, wa, t_eval, h, 0.0, 0.0, 1.0, 1.0,
+                         lock_body, True, 1e-12, 30, *work.args())
+        if not ok:
+            h *= 0.25
+            if h < 1e-6:
+                raise SolverError("static equilibrium: pseudo-transient continuation stalled", 0.0)
+            continue
+        move = max(np.abs(s.r - r_old).max(), np.abs(s.R - R_old).max())
+        s.v[:] = 0.0
+        s.V[:] = 0.0
+        a[:] = 0.0
+        A[:] = 0.0
+        if not np.all(np.isfinite(s.r)):
+            raise SolverError("static equilibrium: non-finite node positions", 0.0)
+        if move < PTC_TOL and h >= PTC_HMAX:
+            return s
+        h = min(h * PTC_GROWTH, PTC_HMAX)
+    raise SolverError(f"static equilibrium not converged in {PTC_MAX_STEPS} pseudo steps", 0.0)
+
+
+def body_force(p: SystemParams, s: State, P=None, work=None):
+    """Net static force on the slice [N] (cables, buoyancy, mean drag), its mass matrix [kg]."""
+    P = pack(p) if P is None else P
+    work = Work(p.n_lines, p.segments) if work is None else work
+    N = p.segments
+    for li in range(p.n_lines):
+        s.r[li, N] = s.R
+        s.v[li, N] = s.V
+    line_forces(P, s.r, s.v, 1e9, work.F, work.M, work.Ks, work.Ds, work.Kn, work.Cn, work.T, False)
+    body_hydro(P, s.V, np.zeros(4), 1e9, work.Fh, work.dFdV, work.dFdw)
+    body_totals(P, work.F, work.M, work.Fh, work.Mb, work.Fb)
+    return work.Fb.copy(), work.Mb.copy(), work.T.copy()
+
+
+@dataclass
+class Statics:
+    """Static equilibrium of the whole system and the linearised natural periods about it."""
+
+    held: State  # cables at rest with the AUV held at the release point
+    equilibrium: State  # whole system at rest
+    x_eq: float  # [m]
+    y_eq: float  # [m]
+    fairlead_tension_eq: np.ndarray  # [N] per line
+    stiffness: np.ndarray  # 2x2 [N/m], K_ij = -dF_i/dx_j on the slice
+    mass: np.ndarray  # 2x2 [kg]
+    period_nx: float  # [s]
+    period_ny: float  # [s]
+
+
+def natural_periods(K: np.ndarray, Mb: np.ndarray) -> tuple[float, float]:
+    """(T_x, T_y) [s] of the 2-DOF slice from stiffness K [N/m] and mass Mb [kg].
+
+    Each eigenmode is assigned to the axis its eigenvector points along most; a non-positive
+    eigenvalue (no restoring force) gives NaN.
+    """
+    lam, vec = np.linalg.eig(np.linalg.solve(Mb, K))
+    share_y = np.abs(vec[1, :]) / (np.abs(vec[0, :]) + np.abs(vec[1, :]))
+    jy = int(np.argmax(share_y))
+    periods = []
+    for j in (1 - jy, jy):
+        lj = float(np.real(lam[j]))
+        periods.append(2.0 * np.pi / np.sqrt(lj) if lj > 0 else float("nan"))
+    return periods[0], periods[1]
+
+
+def compute_statics(p: SystemParams) -> Statics:
+    """Held-cable equilibrium, whole-system equilibrium and natural periods of ``p``."""
+    P = pack(p)
+    work = Work(p.n_lines, p.segments)
+    held = solve_equilibrium(p, initial_guess(p), lock_body=True, P=P, work=work)
+    eq = solve_equilibrium(p, held, lock_body=False, P=P, work=work)
+    _, Mb, T = body_force(p, eq, P, work)
+    K = np.zeros((2, 2))
+    for j in range(2):
+        fs = []
+        for sign in (1.0, -1.0):
+            s = eq.copy()
+            s.R[j] += sign * STIFFNESS_DX
+            s = solve_equilibrium(p, s, lock_body=True, P=P, work=work)
+            fs.append(body_force(p, s, P, work)[0])
+        K[:, j] = -(fs[0] - fs[1]) / (2.0 * STIFFNESS_DX)
+    tx, ty = natural_periods(K, Mb)
+    return Statics(held, eq, float(eq.R[0]), float(eq.R[1]), T[:, -1].copy(), K, Mb, tx, ty)

@@ -1,0 +1,388 @@
+"""Tests of moorsweep.metrics against analytic synthetic signals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from moorsweep import metrics
+from moorsweep.metrics import (
+    METRIC_KEYS,
+    STATIC_STD_M,
+    analysis_mask,
+    dominant_frequency,
+    response_metrics,
+)
+
+# Spec target for the dominant-period estimate: < 0.5 % error on a pure sine
+# spanning >= 5 cycles.  The implementation is far better (~1e-4 worst case),
+# so the spec value itself is the tolerance.
+PERIOD_RTOL = 5e-3
+# A frequency ratio is a quotient of two such estimates: errors add.
+RATIO_RTOL = 2 * PERIOD_RTOL
+
+
+def _grid(duration: float, fs: float) -> np.ndarray:
+    """Uniform grid 0..duration [s] inclusive, sampled at fs [Hz]."""
+    n = int(round(duration * fs)) + 1
+    return np.linspace(0.0, duration, n)
+
+
+def _metrics(t, x, y, **kw):
+    """response_metrics with neutral cable/tension/slack inputs."""
+    zeros = np.zeros_like(t)
+    return response_metrics(
+        t, x, y, zeros, zeros, zeros, np.zeros(t.shape, dtype=bool), **kw
+    )
+
+
+def _peak_sampling_bound(amp: float, f: float, fs: float) -> float:
+    """Max error of a sampled extremum of amp*sin(2 pi f t).
+
+    The sample nearest to the true extremum is within half a step, i.e. a
+    phase of pi f / fs, so the sampled extremum is >= amp*cos(pi f / fs).
+    """
+    return amp * (1.0 - math.cos(math.pi * f / fs))
+
+
+# --------------------------------------------------------------------------
+# output structure
+
+
+def test_keys_and_types():
+    t = _grid(100.0, 20.0)
+    m = _metrics(t, np.sin(t), 0.5 * np.sin(2 * t))
+    assert tuple(m) == METRIC_KEYS
+    for k, v in m.items():
+        if k == "trajectory":
+            assert isinstance(v, str)
+            assert v in metrics.TRAJECTORY_LABELS
+        else:
+            assert type(v) is float, k
+
+
+# --------------------------------------------------------------------------
+# single sine: amplitude, mean, period
+
+
+def test_sine_amplitude_period_mean():
+    amp, f, fs, x0 = 0.8, 0.25, 50.0, 3.0
+    t = _grid(200.0, fs)  # window = last 100 s = exactly 25 cycles
+    x = x0 + amp * np.sin(2 * np.pi * f * t + 0.3)
+    y = -2.0 + 0.5 * amp * np.sin(2 * np.pi * f * t + 1.1)
+    m = _metrics(t, x, y)
+    # max-min of samples: each extremum off by at most the sampling bound
+    tol = _peak_sampling_bound(amp, f, fs) + 1e-12
+    assert m["amp_x_m"] == pytest.approx(amp, abs=tol)
+    assert m["amp_y_m"] == pytest.approx(0.5 * amp, abs=tol)
+    # 25 whole cycles with both end samples included (one duplicated phase
+    # out of n = 5001): mean/std bias ~ amp / n, so 1e-3 relative is safe.
+    assert m["amp_y_rms_m"] == pytest.approx(0.5 * amp, rel=1e-3)
+    assert m["x_mean_m"] == pytest.approx(x0, abs=1e-3 * amp)
+    assert m["y_mean_m"] == pytest.approx(-2.0, abs=1e-3 * amp)
+    assert m["period_x_s"] == pytest.approx(1 / f, rel=PERIOD_RTOL)
+    assert m["period_y_s"] == pytest.approx(1 / f, rel=PERIOD_RTOL)
+    assert m["freq_ratio_y_x"] == pytest.approx(1.0, rel=RATIO_RTOL)
+    # same frequency in x and y: a 1:1 ellipse, not a figure-8
+    assert m["trajectory"] == "periodic"
+
+
+@pytest.mark.parametrize("cycles", [5.0, 5.37, 7.5, 12.2])
+@pytest.mark.parametrize("phase", [0.0, 0.7, 1.6, 2.9])
+def test_dominant_frequency_five_cycles(cycles, phase):
+    f, fs = 0.37, 10.0
+    t = np.arange(0.0, cycles / f, 1.0 / fs)
+    s = np.sin(2 * np.pi * f * t + phase)
+    # spec: < 0.5 % error on a pure sine of >= 5 cycles
+    assert dominant_frequency(t, s) == pytest.approx(f, rel=PERIOD_RTOL)
+
+
+def test_dominant_frequency_ignores_linear_drift_and_offset():
+    t = _grid(60.0, 20.0)
+    s = 100.0 + 0.05 * t + np.sin(2 * np.pi * 0.5 * t)
+    # the linear detrend removes the ramp exactly; spec tolerance
+    assert dominant_frequency(t, s) == pytest.approx(0.5, rel=PERIOD_RTOL)
+
+
+def test_dominant_frequency_constant_is_nan():
+    t = _grid(10.0, 10.0)
+    assert math.isnan(dominant_frequency(t, np.full_like(t, 4.2)))
+    assert math.isnan(dominant_frequency(t, 1.0 + 2.0 * t))
+
+
+def test_sum_of_sines_picks_dominant():
+    t = _grid(200.0, 20.0)
+    x = 1.0 * np.sin(2 * np.pi * 0.2 * t) + 0.4 * np.sin(2 * np.pi * 0.7 * t)
+    y = 0.3 * np.sin(2 * np.pi * 0.5 * t) + 0.9 * np.sin(2 * np.pi * 0.15 * t + 1.0)
+    m = _metrics(t, x, y)
+    # the weaker components are >= 5 bins away; Hann leakage is negligible,
+    # so the spec tolerance applies
+    assert m["period_x_s"] == pytest.approx(1 / 0.2, rel=PERIOD_RTOL)
+    assert m["period_y_s"] == pytest.approx(1 / 0.15, rel=PERIOD_RTOL)
+    assert m["freq_ratio_y_x"] == pytest.approx(0.75, rel=RATIO_RTOL)
+    # discrete lines only, ratio 0.75 is neither 2 nor 0.5
+    assert m["trajectory"] == "periodic"
+
+
+# --------------------------------------------------------------------------
+# trajectory classification
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.5 * np.pi, 1.0, np.pi])
+def test_lissajous_1_2_is_figure8(phi):
+    f = 0.1
+    t = _grid(300.0, 10.0)  # last 150 s = 15 x-cycles
+    x = 1.5 * np.sin(2 * np.pi * f * t)
+    y = 0.4 * np.sin(2 * np.pi * 2 * f * t + phi)
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "figure8"
+    assert m["freq_ratio_y_x"] == pytest.approx(2.0, rel=RATIO_RTOL)
+    assert m["period_x_s"] == pytest.approx(10.0, rel=PERIOD_RTOL)
+    assert m["period_y_s"] == pytest.approx(5.0, rel=PERIOD_RTOL)
+
+
+def test_viv_form_2_1_is_figure8():
+    f = 0.2
+    t = _grid(150.0, 20.0)
+    x = 0.2 * np.sin(2 * np.pi * 2 * f * t + 0.4)
+    y = 1.0 * np.sin(2 * np.pi * f * t)
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "figure8"
+    assert m["freq_ratio_y_x"] == pytest.approx(0.5, rel=RATIO_RTOL)
+
+
+def test_figure8_with_harmonic_and_mild_noise():
+    # realistic-ish: y carries a 3rd harmonic, both a few % noise
+    rng = np.random.default_rng(12345)
+    f = 0.125
+    t = _grid(400.0, 10.0)
+    x = np.sin(2 * np.pi * f * t) + 0.02 * rng.standard_normal(t.size)
+    y = (
+        0.3 * np.sin(2 * np.pi * 2 * f * t)
+        + 0.05 * np.sin(2 * np.pi * 6 * f * t)
+        + 0.006 * rng.standard_normal(t.size)
+    )
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "figure8"
+    assert m["freq_ratio_y_x"] == pytest.approx(2.0, rel=RATIO_RTOL)
+
+
+def test_ellipse_1_1_is_periodic():
+    t = _grid(200.0, 10.0)
+    x = np.cos(2 * np.pi * 0.1 * t)
+    y = 0.5 * np.sin(2 * np.pi * 0.1 * t)
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "periodic"
+    assert m["freq_ratio_y_x"] == pytest.approx(1.0, rel=RATIO_RTOL)
+
+
+def test_ratio_1_3_is_periodic_not_figure8():
+    t = _grid(300.0, 10.0)
+    x = np.sin(2 * np.pi * 0.05 * t)
+    y = 0.5 * np.sin(2 * np.pi * 0.15 * t + 0.2)
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "periodic"
+    assert m["freq_ratio_y_x"] == pytest.approx(3.0, rel=RATIO_RTOL)
+
+
+def test_ratio_just_outside_tolerance_is_not_figure8():
+    # ratio 2.3 is 15 % from 2, well outside FIGURE8_RATIO_TOL = 5 %
+    t = _grid(400.0, 10.0)
+    x = np.sin(2 * np.pi * 0.1 * t)
+    y = 0.5 * np.sin(2 * np.pi * 0.23 * t)
+    assert _metrics(t, x, y)["trajectory"] == "periodic"
+
+
+def test_white_noise_is_irregular():
+    rng = np.random.default_rng(20240601)
+    t = _grid(200.0, 10.0)
+    x = 0.1 * rng.standard_normal(t.size)
+    y = 0.1 * rng.standard_normal(t.size)
+    assert _metrics(t, x, y)["trajectory"] == "irregular"
+
+
+def test_noise_in_one_axis_makes_irregular():
+    rng = np.random.default_rng(7)
+    t = _grid(200.0, 10.0)
+    x = np.sin(2 * np.pi * 0.1 * t)
+    y = 0.1 * rng.standard_normal(t.size)
+    assert _metrics(t, x, y)["trajectory"] == "irregular"
+
+
+def test_constant_is_static_with_nan_periods():
+    t = _grid(100.0, 10.0)
+    m = _metrics(t, np.full_like(t, 2.0), np.full_like(t, -5.0))
+    assert m["trajectory"] == "static"
+    assert math.isnan(m["period_x_s"])
+    assert math.isnan(m["period_y_s"])
+    assert math.isnan(m["freq_ratio_y_x"])
+    assert m["amp_x_m"] == 0.0
+    assert m["amp_y_m"] == 0.0
+    assert m["x_mean_m"] == pytest.approx(2.0)
+    assert m["y_mean_m"] == pytest.approx(-5.0)
+
+
+def test_tiny_motion_below_threshold_is_static():
+    t = _grid(100.0, 10.0)
+    # std of a sine is amp/sqrt(2); amp = STATIC_STD_M keeps std below it
+    x = 1.0 + STATIC_STD_M * np.sin(2 * np.pi * 0.2 * t)
+    y = STATIC_STD_M * np.sin(2 * np.pi * 0.4 * t)
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "static"
+    assert math.isnan(m["period_x_s"]) and math.isnan(m["period_y_s"])
+
+
+def test_single_axis_motion_is_periodic():
+    t = _grid(200.0, 10.0)
+    x = np.full_like(t, 0.3)
+    y = 0.7 * np.sin(2 * np.pi * 0.2 * t)
+    m = _metrics(t, x, y)
+    assert m["trajectory"] == "periodic"
+    assert math.isnan(m["period_x_s"])
+    assert m["period_y_s"] == pytest.approx(5.0, rel=PERIOD_RTOL)
+    assert math.isnan(m["freq_ratio_y_x"])
+
+
+# --------------------------------------------------------------------------
+# windowing and whole-run quantities
+
+
+def test_default_window_is_last_half():
+    t = _grid(100.0, 10.0)
+    mask = analysis_mask(t)
+    assert mask.sum() == 501  # t = 50.0 .. 100.0 inclusive
+    assert t[mask][0] == pytest.approx(50.0)
+    explicit = analysis_mask(t, (60.0, None))
+    assert t[explicit][0] == pytest.approx(60.0) and t[explicit][-1] == 100.0
+    both = analysis_mask(t, (10.0, 20.0))
+    assert both.sum() == 101
+
+
+def test_window_selects_segment():
+    t = _grid(200.0, 20.0)
+    first = t < 100.0
+    # first half: 1 Hz-ish small oscillation about 0; second: 0.1 Hz about 5
+    x = np.where(first, 0.2 * np.sin(2 * np.pi * 0.5 * t), 5.0 + np.sin(2 * np.pi * 0.1 * t))
+    y = np.where(first, 0.1 * np.sin(2 * np.pi * 1.0 * t), 0.3 * np.sin(2 * np.pi * 0.2 * t))
+    fx = np.where(first, 10.0, 20.0)
+    zeros = np.zeros_like(t)
+    slack = np.zeros(t.shape, dtype=bool)
+
+    late = response_metrics(t, x, y, fx, zeros, zeros, slack)
+    # default window starts at 100 s, exactly 10 x-cycles; spec tolerances
+    assert late["x_mean_m"] == pytest.approx(5.0, abs=1e-3)
+    assert late["period_x_s"] == pytest.approx(10.0, rel=PERIOD_RTOL)
+    assert late["fcable_x_mean_n"] == pytest.approx(20.0)
+    assert late["trajectory"] == "figure8"
+
+    early = response_metrics(t, x, y, fx, zeros, zeros, slack, window=(0.0, 99.9))
+    assert early["x_mean_m"] == pytest.approx(0.0, abs=1e-3)
+    assert early["amp_x_m"] == pytest.approx(0.2, abs=_peak_sampling_bound(0.2, 0.5, 20.0) + 1e-12)
+    assert early["period_x_s"] == pytest.approx(2.0, rel=PERIOD_RTOL)
+    assert early["period_y_s"] == pytest.approx(1.0, rel=PERIOD_RTOL)
+    assert early["fcable_x_mean_n"] == pytest.approx(10.0)
+    assert early["trajectory"] == "figure8"
+
+
+def test_y_dev_max_and_tension_max_use_whole_run():
+    t = _grid(100.0, 10.0)
+    y_release = -1.0
+    # transient dive to -4 m at t = 5 s, then small oscillation about -1 m
+    y = y_release - 3.0 * np.exp(-(((t - 5.0) / 1.0) ** 2)) + 0.05 * np.sin(t)
+    x = np.sin(0.5 * t)
+    tension = 100.0 + 900.0 * np.exp(-(((t - 5.0) / 1.0) ** 2))
+    zeros = np.zeros_like(t)
+    m = response_metrics(
+        t, x, y, zeros, zeros, tension, np.zeros(t.shape, dtype=bool), y_release=y_release
+    )
+    expected = np.max(np.abs(y - y_release))
+    assert expected > 2.9  # sanity: the transient dominates
+    assert m["y_dev_max_m"] == pytest.approx(expected, rel=1e-12)
+    assert m["tension_max_n"] == pytest.approx(np.max(tension), rel=1e-12)
+    assert m["tension_max_n"] > 999.0
+    # windowed amplitude does not see the transient (only the 0.05 m sine;
+    # the Gaussian tail is < 1e-300 after 50 s)
+    assert m["amp_y_m"] == pytest.approx(0.05, abs=1e-3)
+
+
+def test_slack_fraction_and_force_means():
+    t = _grid(100.0, 10.0)  # 1001 samples, window 50..100 s = 501 samples
+    slack = (t >= 80.0) & (t < 90.0)  # 100 samples, all inside the window
+    fx = 3.0 + np.sin(t)
+    fy = -7.0 * np.ones_like(t)
+    x = np.sin(0.3 * t)
+    m = response_metrics(t, x, 0.5 * x, fx, fy, np.ones_like(t), slack)
+    assert m["slack_fraction"] == pytest.approx(100 / 501, rel=1e-12)
+    mask = t >= 50.0
+    assert m["fcable_x_mean_n"] == pytest.approx(np.mean(fx[mask]), rel=1e-12)
+    assert m["fcable_y_mean_n"] == pytest.approx(-7.0, rel=1e-12)
+    # slack outside the window does not count
+    m2 = response_metrics(t, x, 0.5 * x, fx, fy, np.ones_like(t), t < 40.0)
+    assert m2["slack_fraction"] == 0.0
+
+
+# --------------------------------------------------------------------------
+# input validation
+
+
+def test_too_short_window_raises():
+    t = _grid(100.0, 10.0)
+    x = np.sin(t)
+    with pytest.raises(ValueError, match="window"):
+        _metrics(t, x, x, window=(50.0, 50.5))  # 6 samples
+    with pytest.raises(ValueError, match="window"):
+        _metrics(t[:20], x[:20], x[:20])  # default half = 10 samples
+
+
+def test_length_mismatch_raises():
+    t = _grid(100.0, 10.0)
+    x = np.sin(t)
+    with pytest.raises(ValueError, match="length|shape"):
+        _metrics(t, x[:-1], x)
+    zeros = np.zeros_like(t)
+    with pytest.raises(ValueError, match="fairlead_slack"):
+        response_metrics(t, x, x, zeros, zeros, zeros, np.zeros(5, dtype=bool))
+
+
+def test_reversed_window_raises():
+    t = _grid(100.0, 10.0)
+    with pytest.raises(ValueError, match="before"):
+        analysis_mask(t, (60.0, 40.0))
+
+
+def test_nonuniform_grid_raises():
+    t = np.sort(np.random.default_rng(3).uniform(0.0, 100.0, 1000))
+    with pytest.raises(ValueError, match="uniform"):
+        _metrics(t, np.sin(t), np.sin(t))
+
+
+# --------------------------------------------------------------------------
+# property test
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    amp=st.floats(min_value=0.01, max_value=5.0),
+    f=st.floats(min_value=0.05, max_value=1.0),
+    phase=st.floats(min_value=0.0, max_value=2 * np.pi),
+    offset=st.floats(min_value=-10.0, max_value=10.0),
+    cycles=st.floats(min_value=5.0, max_value=30.0),
+)
+def test_property_sine_recovered(amp, f, phase, offset, cycles):
+    fs = 20.0  # >= 20 samples per cycle for f <= 1 Hz
+    t = np.arange(0.0, 2.0 * cycles / f, 1.0 / fs)  # window holds ~cycles
+    x = offset + amp * np.sin(2 * np.pi * f * t + phase)
+    y = np.zeros_like(t)
+    m = _metrics(t, x, y)
+    assert m["period_x_s"] == pytest.approx(1.0 / f, rel=PERIOD_RTOL)
+    # sampled extrema: see _peak_sampling_bound; 1e-12 for round-off
+    assert m["amp_x_m"] == pytest.approx(amp, abs=_peak_sampling_bound(amp, f, fs) + 1e-12)
+    # >= 5 cycles: a partial cycle biases the mean by at most
+    # amp / (pi * cycles) (integral of the leftover fraction of a cycle)
+    assert m["x_mean_m"] == pytest.approx(offset, abs=amp / (np.pi * (cycles - 0.5)) + 1e-9)
+    assert m["trajectory"] == "periodic"
+    assert math.isnan(m["period_y_s"])
