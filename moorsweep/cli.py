@@ -1,0 +1,129 @@
+"""The ``moorsweep`` command line (Typer).
+
+Exit codes: 0 all cases ok, 1 some cases failed (the rest finished), 2 bad input or usage.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from moorsweep.errors import ConfigError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Mooring design sweeps for a moored ('lurking') AUV: cables + AUV slice + VIV ROM.")
+err = Console(stderr=True, highlight=False)
+out = Console(highlight=False)
+
+DEFAULT_OUT = Path("results")
+
+
+def _fail_input(e: ConfigError) -> None:
+    for line in e.lines:
+        err.print(line, markup=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+@app.command()
+def run(
+    file: Path = typer.Argument(..., help="Case or sweep YAML file."),
+    out_dir: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Output root directory."),
+    jobs: int = typer.Option(-1, "--jobs", "-j", help="Parallel jobs (-1: all cores)."),
+    set_: list[str] = typer.Option([], "--set", help="Override: key.path=VALUE (wins over the file)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Print the job plan, run nothing."),
+    force: bool = typer.Option(False, "--force", help="Rerun jobs that are already complete."),
+) -> None:
+    """Run a case or a sweep; writes OUT/<name>/{summary,timeseries,cables}.parquet."""
+    from moorsweep.sweep import load_plan, parse_set
+
+    try:
+        plan = load_plan(file, parse_set(set_))
+    except ConfigError as e:
+        _fail_input(e)
+    if jobs == 0 or jobs < -1:
+        err.print(f"--jobs: must be a positive number or -1 (got {jobs})")
+        raise typer.Exit(2)
+    warnings = {w for j in plan.jobs if (w := j.case.buoyancy_warning())}
+    for w in sorted(warnings):
+        err.print(f"warning: {w}", markup=False, soft_wrap=True)
+
+    from moorsweep.runner import JOBS_DIR, job_complete, run_plan
+
+    status = {j.case_id: job_complete(out_dir / JOBS_DIR / j.case_id) for j in plan.jobs}
+    if dry_run:
+        out.print(f"sweep '{plan.name}': {len(plan.jobs)} job(s), swept: {', '.join(plan.swept) or '-'}",
+                  markup=False)
+        for j in plan.jobs:
+            flag = "cached" if status[j.case_id] and not force else "to run"
+            out.print(f"{j.label()} [{j.case_id}] {flag}", markup=False)
+        raise typer.Exit(0)
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    n_todo = sum(1 for j in plan.jobs if force or not status[j.case_id])
+    failed = []
+    n_cpu = os.cpu_count() or 1
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TextColumn("eta"), TimeRemainingColumn(), TextColumn("failed: {task.fields[failed]}"),
+                  console=err, transient=False, disable=not err.is_terminal and n_todo == 0) as bar:
+        task = bar.add_task(plan.name, total=max(n_todo, 0), failed=0)
+
+        def on_result(job, row):
+            if row["status"] != "ok":
+                failed.append(job)
+            bar.update(task, advance=1, failed=len(failed))
+
+        try:
+            summary = run_plan(plan, out_dir, n_jobs=jobs if jobs > 0 else n_cpu, force=force, on_result=on_result)
+        except KeyboardInterrupt:
+            err.print("interrupted: finished jobs are kept; rerun the same command to complete the sweep")
+            raise typer.Exit(130)
+    sweep_dir = out_dir / plan.name
+    n_ok = int((summary["status"] == "ok").sum())
+    out.print(f"{n_ok}/{len(summary)} case(s) ok, {n_todo} run, {len(summary) - n_todo} cached -> {sweep_dir}",
+              markup=False)
+    if n_ok < len(summary):
+        from moorsweep.runner import iter_failures
+
+        err.print("failures:")
+        labels = {j.case_id: j.label() for j in plan.jobs}
+        for msg, ids in iter_failures(summary):
+            err.print(f"  {msg}", markup=False, soft_wrap=True)
+            for cid in ids:
+                err.print(f"    {labels.get(cid, '')} [{cid}] log: {out_dir / JOBS_DIR / cid / 'log.txt'}",
+                          markup=False)
+        raise typer.Exit(1)
+
+
+@app.command()
+def plot(
+    sweep_dir: Path = typer.Argument(None, help="Sweep directory (default: the newest under results/)."),
+    case: list[str] = typer.Option([], "--case", help="Only these case ids in the per-case figures."),
+) -> None:
+    """Draw the paper-style figures of a sweep from its tables into SWEEP_DIR/plots/."""
+    if sweep_dir is None:
+        cands = sorted((p for p in DEFAULT_OUT.glob("*/summary.parquet")), key=lambda p: p.stat().st_mtime)
+        if not cands:
+            err.print(f"{DEFAULT_OUT}: no sweep found (run `moorsweep run FILE` first)")
+            raise typer.Exit(2)
+        sweep_dir = cands[-1].parent
+    if not (sweep_dir / "summary.parquet").is_file():
+        err.print(f"{sweep_dir}: summary.parquet: not found (not a sweep directory)")
+        raise typer.Exit(2)
+    from moorsweep.plots import make_plots
+
+    paths = make_plots(sweep_dir, case_ids=list(case) or None)
+    for p in paths:
+        out.print(str(p), markup=False)
+
+
+def main() -> None:  # pragma: no cover
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(app())

@@ -1,0 +1,389 @@
+"""Case files: a strict pydantic (v2) schema, one-line error reports, conversion to physics.
+
+Every field carries its SI unit and its source in ``json_schema_extra`` and its description.
+Key paths such as ``current.velocity`` or ``cable.length`` are a public contract (sweeps and
+``--set`` use them).  The paper-matching default mooring geometry lives in one place,
+:data:`DEFAULT_ANCHORS` / :data:`DEFAULT_SEABED_Y`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import warnings
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from moorsweep.errors import ConfigError
+from moorsweep.model import SystemParams
+from moorsweep.simulate import SolverSettings
+
+SCHEMA_VERSION = 1
+
+# Default geometry: NOT given by Hu 2025.  Assumed: two anchors on a flat seabed 8 m below the
+# release point and 8 m up- and downstream of it, so a 12 m line is 0.69 m longer than the
+# anchor-release distance (11.31 m) and starts slack, as the paper describes ("the cable
+# gradually transitions from a relaxed state to a taut state").  The reproduction study
+# (issue 5) may move it; change it here only.
+DEFAULT_ANCHORS = ((-8.0, -8.0), (8.0, -8.0))
+DEFAULT_SEABED_Y = -8.0
+MAX_STRAIN_REACH = 0.02  # anchors farther than L (1 + this) cannot be reached (steel wire ~1-2 %)
+
+
+def _f(default, unit: str, source: str, description: str, **kw):
+    return Field(default, description=description, json_schema_extra={"unit": unit, "source": source}, **kw)
+
+
+class Strict(BaseModel):
+    """Base model: unknown keys are errors, assignment is validated."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Environment(Strict):
+    """Water and gravity."""
+
+    rho: float = _f(1025.0, "kg/m^3", "assumed: sea water", "Water density.", gt=0, allow_inf_nan=False)
+    g: float = _f(9.81, "m/s^2", "standard gravity", "Gravitational acceleration.", gt=0, allow_inf_nan=False)
+
+
+class Current(Strict):
+    """Uniform current along +x."""
+
+    velocity: float = _f(0.0809, "m/s", "Hu 2025 section 4.1 (0.0486, 0.0648, 0.0809)",
+                         "Uniform current velocity along +x.", ge=0, le=5.0, allow_inf_nan=False)
+    ramp_time: float = _f(0.0, "s", "assumed: Hu 2025 releases into a steady current (step)",
+                          "Time over which the current ramps up linearly from 0.", ge=0, allow_inf_nan=False)
+
+
+class Seabed(Strict):
+    """Flat seabed with spring-damper contact (MoorDyn kBot, cBot)."""
+
+    y: float = _f(DEFAULT_SEABED_Y, "m", "assumed: not in Hu 2025 (see DEFAULT_ANCHORS)",
+                  "Seabed elevation.", allow_inf_nan=False)
+    stiffness: float = _f(3.0e6, "Pa/m", "MoorDyn default kBot", "Contact stiffness per unit contact area d*l.",
+                          gt=0, allow_inf_nan=False)
+    damping: float = _f(3.0e5, "Pa s/m", "MoorDyn default cBot", "Contact damping per unit contact area.",
+                        ge=0, allow_inf_nan=False)
+
+
+class Mooring(Strict):
+    """Anchor positions; one line per anchor, each ending at the AUV centre."""
+
+    anchors: list[tuple[float, float]] = _f(
+        [tuple(a) for a in DEFAULT_ANCHORS], "m",
+        "assumed: not in Hu 2025 (two-point mooring, section 2.1)",
+        "Anchor positions [[x, y], ...]; each line runs from an anchor to the AUV centre.",
+        min_length=1, max_length=8)
+
+
+class Cable(Strict):
+    """Properties shared by every mooring line (Hu 2025 Table 1)."""
+
+    length: float = _f(12.0, "m", "Hu 2025 Table 1", "Unstretched length of every mooring line.",
+                       gt=0, le=1000.0, allow_inf_nan=False)
+    segments: int = _f(20, "-", "assumed: convergence study (validation case 4)", "Segments per line.",
+                       ge=1, le=500)
+    mass_per_length: float = _f(1.56, "kg/m", "Hu 2025 Table 1", "Linear density.", gt=0, allow_inf_nan=False)
+    diameter: float = _f(0.02, "m", "Hu 2025 Table 1", "Cable diameter (drag, buoyancy, added mass).",
+                         gt=0, le=1.0, allow_inf_nan=False)
+    axial_stiffness: float = _f(1.0e7, "N", "assumed: 20 mm steel wire rope, EA ~ 1e7 N (not in Hu 2025)",
+                                "Axial stiffness EA.", gt=0, allow_inf_nan=False)
+    damping_ratio: float = _f(1.0, "-", "assumed: MoorDyn BA = -1 (critical segment damping)",
+                              "Internal axial damping as a fraction of critical per segment.", ge=0,
+                              allow_inf_nan=False)
+    cdn: float = _f(1.2, "-", "assumed: circular cylinder, MoorDyn example value",
+                    "Normal drag coefficient (on d).", ge=0, allow_inf_nan=False)
+    cdt: float = _f(0.008, "-", "assumed: MoorDyn example value for wire",
+                    "Tangential drag coefficient (on pi d).", ge=0, allow_inf_nan=False)
+    can: float = _f(1.0, "-", "Hu 2025 section 2.2.2 (k_alpha = 1)", "Transverse added-mass coefficient.",
+                    ge=0, allow_inf_nan=False)
+    cat: float = _f(0.0, "-", "Hu 2025 section 2.2.2 (tangential added mass neglected)",
+                    "Tangential added-mass coefficient.", ge=0, allow_inf_nan=False)
+
+
+class Auv(Strict):
+    """The AUV and the 2-D slice that is simulated."""
+
+    diameter: float = _f(0.534, "m", "Hu 2025 Table 1", "AUV diameter D.", gt=0, allow_inf_nan=False)
+    mass: float = _f(1438.0, "kg", "Hu 2025 Table 1", "Mass of the whole AUV.", gt=0, allow_inf_nan=False)
+    length: float = _f(7.0, "m", "Hu 2025 Table 1", "Length of the whole AUV.", gt=0, allow_inf_nan=False)
+    slice_span: float = _f(1.0, "m", "Hu 2025 section 2.1 (1 m Fluent slice)",
+                           "Span of the simulated slice; the slice carries slice_span/length of the mass "
+                           "and of the cable force ((F1 + F2)/7).", gt=0, allow_inf_nan=False)
+    buoyancy: Literal["given", "displaced"] = _f(
+        "given", "-", "Hu 2025 section 2.1 gives 49 N",
+        "'given': use net_buoyancy; 'displaced': rho g V - m g of the slice (241 N for Hu's data).")
+    net_buoyancy: float = _f(49.0, "N", "Hu 2025 section 2.1", "Net buoyancy of the slice (up).",
+                             allow_inf_nan=False)
+    added_mass_coeff: float = _f(1.0, "-", "potential flow (Facchinetti 2004 C_M = 1)",
+                                 "Added-mass coefficient of the section.", ge=0, allow_inf_nan=False)
+    release: tuple[float, float] = _f((0.0, 0.0), "m", "Hu 2025 Table 1 (centre of gravity (0, 0))",
+                                      "Release point of the AUV centre.")
+
+
+class CrossFlowWake(Strict):
+    """Cross-flow van der Pol wake oscillator q (lift)."""
+
+    cl0: float = _f(0.3, "-", "Facchinetti et al. 2004", "Fixed-cylinder lift amplitude C_L0 (C_L = C_L0 q/2).",
+                    ge=0, allow_inf_nan=False)
+    eps: float = _f(0.3, "-", "Facchinetti et al. 2004", "van der Pol parameter epsilon.", gt=0, allow_inf_nan=False)
+    coupling: float = _f(12.0, "-", "Facchinetti et al. 2004", "Acceleration coupling A.", ge=0, allow_inf_nan=False)
+    q0: float = _f(0.1, "-", "viv-rom.md section 5.2", "Initial q.", allow_inf_nan=False)
+
+
+class InLineWake(Strict):
+    """In-line wake oscillator p at twice the shedding frequency (fluctuating drag)."""
+
+    enabled: bool = _f(True, "-", "viv-rom.md section 1.7", "Include the in-line oscillator.")
+    cd_osc: float = _f(0.2, "-", "Srinil & Zanganeh 2012 via viv-rom.md 5.2",
+                       "Fluctuating drag amplitude C_D' (C_D += C_D' p/2).", ge=0, allow_inf_nan=False)
+    eps: float = _f(0.3, "-", "viv-rom.md section 5.2", "van der Pol parameter epsilon.", gt=0, allow_inf_nan=False)
+    coupling: float = _f(12.0, "-", "viv-rom.md section 5.2", "Acceleration coupling A.", ge=0, allow_inf_nan=False)
+    p0: float = _f(0.1, "-", "viv-rom.md section 5.2", "Initial p.", allow_inf_nan=False)
+
+
+class Hydro(Strict):
+    """Reduced-order hydrodynamic force on the AUV slice (replaces Hu 2025's Fluent CFD)."""
+
+    model: Literal["none", "morison", "wake2dof"] = _f(
+        "wake2dof", "-", "viv-rom.md section 5.1",
+        "none: no force; morison: drag + added mass; wake2dof: morison + wake oscillators.")
+    cd: float = _f(1.2, "-", "viv-rom.md 5.2 (subcritical fixed cylinder)", "Mean drag coefficient C_D0.",
+                   ge=0, allow_inf_nan=False)
+    strouhal: float = _f(0.2, "-", "Facchinetti et al. 2004", "Strouhal number.", gt=0, le=1.0, allow_inf_nan=False)
+    cross_flow: CrossFlowWake = Field(default_factory=CrossFlowWake)
+    in_line: InLineWake = Field(default_factory=InLineWake)
+
+
+class Solver(Strict):
+    """Numerics of the time integration."""
+
+    integrator: Literal["implicit", "explicit"] = _f(
+        "implicit", "-", "moorsweep", "implicit: generalised-alpha (fast); explicit: RK4 reference.")
+    duration: float = _f(700.0, "s", "Hu 2025 Figs 6-7 (700 s)", "Simulated time.", gt=0, le=1e6, allow_inf_nan=False)
+    dt: float | None = _f(None, "s", "moorsweep default",
+                          "Time step; null = automatic (implicit: min(0.05, T_St/200); explicit: half the "
+                          "RK4 limit).", gt=0, allow_inf_nan=False)
+    output_dt: float = _f(0.25, "s", "assumed", "Sampling interval of the time series.", gt=0, allow_inf_nan=False)
+    snapshot_dt: float = _f(10.0, "s", "assumed", "Interval of cable-shape snapshots.", gt=0, allow_inf_nan=False)
+    initial: Literal["held", "equilibrium"] = _f(
+        "held", "-", "Hu 2025 (release from (0, 0))",
+        "held: AUV held at the release point, cables static, then released; equilibrium: start at rest at "
+        "the static equilibrium of the whole system.")
+    rho_inf: float = _f(0.6, "-", "assumed (Chung & Hulbert 1993)", "Generalised-alpha spectral radius.",
+                        ge=0, le=1, allow_inf_nan=False)
+
+
+class Analysis(Strict):
+    """What the metrics are computed over."""
+
+    window: tuple[float, float | None] | None = _f(
+        None, "s", "Hu 2025 uses 500-700 s",
+        "[t_start, t_end] of the analysis window; null = the last half of the run.")
+
+
+class Case(Strict):
+    """One moored-AUV case (the unit of a sweep)."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    name: str | None = Field(None, description="Case name (default: the file's stem).")
+    environment: Environment = Field(default_factory=Environment)
+    current: Current = Field(default_factory=Current)
+    seabed: Seabed = Field(default_factory=Seabed)
+    mooring: Mooring = Field(default_factory=Mooring)
+    cable: Cable = Field(default_factory=Cable)
+    auv: Auv = Field(default_factory=Auv)
+    hydro: Hydro = Field(default_factory=Hydro)
+    solver: Solver = Field(default_factory=Solver)
+    analysis: Analysis = Field(default_factory=Analysis)
+
+    @model_validator(mode="after")
+    def _geometry(self):
+        errs = []
+        x0, y0 = self.auv.release
+        for i, (ax, ay) in enumerate(self.mooring.anchors):
+            if not (math.isfinite(ax) and math.isfinite(ay)):
+                errs.append((f"mooring.anchors.{i}", "must be finite", [ax, ay]))
+                continue
+            dist = math.hypot(x0 - ax, y0 - ay)
+            if dist > self.cable.length * (1.0 + MAX_STRAIN_REACH):
+                errs.append((f"mooring.anchors.{i}",
+                             f"anchor is {dist:.3f} m from the release point, farther than the cable "
+                             f"can reach (cable.length = {self.cable.length} m, max strain {MAX_STRAIN_REACH})",
+                             [ax, ay]))
+            if ay < self.seabed.y - 1e-9:
+                errs.append((f"mooring.anchors.{i}", f"anchor lies below the seabed (seabed.y = {self.seabed.y})",
+                             [ax, ay]))
+        if y0 <= self.seabed.y:
+            errs.append(("auv.release", f"release point is not above the seabed (seabed.y = {self.seabed.y})",
+                         list(self.auv.release)))
+        if self.solver.output_dt > self.solver.duration:
+            errs.append(("solver.output_dt", "is longer than solver.duration", self.solver.output_dt))
+        w = self.analysis.window
+        if w is not None:
+            t1 = self.solver.duration if w[1] is None else w[1]
+            if not (0 <= w[0] < t1 <= self.solver.duration + 1e-9):
+                errs.append(("analysis.window", f"must satisfy 0 <= start < end <= solver.duration "
+                             f"({self.solver.duration})", list(w)))
+        if self.solver.integrator == "explicit" and self.solver.dt is not None:
+            lim = self.to_params().explicit_dt_limit()
+            if self.solver.dt > lim:
+                errs.append(("solver.dt", f"unstable for the explicit integrator: the cable's axial modes need "
+                             f"dt <= {lim:.3g} s (RK4 limit 2.785/omega_max)", self.solver.dt))
+        if self.solver.dt is not None and self.solver.dt > self.solver.output_dt + 1e-12:
+            errs.append(("solver.dt", f"is longer than solver.output_dt ({self.solver.output_dt})", self.solver.dt))
+        if errs:
+            raise _GeometryErrors(errs)
+        return self
+
+    # ---- conversions ------------------------------------------------------------------------
+    def slice_mass(self) -> float:
+        """Mass of the simulated slice [kg]."""
+        return self.auv.mass * self.auv.slice_span / self.auv.length
+
+    def displaced_net_buoyancy(self) -> float:
+        """rho g V - m g of the slice [N]."""
+        e = self.environment
+        vol = math.pi * self.auv.diameter**2 / 4.0 * self.auv.slice_span
+        return (e.rho * vol - self.slice_mass()) * e.g
+
+    def net_buoyancy(self) -> float:
+        """Net buoyancy used by the model [N]."""
+        return self.auv.net_buoyancy if self.auv.buoyancy == "given" else self.displaced_net_buoyancy()
+
+    def buoyancy_warning(self) -> str | None:
+        """A warning when the given net buoyancy disagrees with rho g V - m g (Hu 2025 does)."""
+        if self.auv.buoyancy != "given":
+            return None
+        disp = self.displaced_net_buoyancy()
+        if abs(disp - self.auv.net_buoyancy) > 0.05 * max(abs(disp), 1.0):
+            return (f"auv.net_buoyancy = {self.auv.net_buoyancy:g} N disagrees with rho g V - m g = {disp:.1f} N "
+                    f"of the slice (D = {self.auv.diameter} m, m = {self.slice_mass():.1f} kg); the given value "
+                    f"is used (Hu 2025 does the same). Set auv.buoyancy: displaced to use the displaced volume.")
+        return None
+
+    def to_params(self) -> SystemParams:
+        """The plain physical parameters of this case."""
+        a, c, h = self.auv, self.cable, self.hydro
+        return SystemParams(
+            anchors=np.array(self.mooring.anchors, dtype=float),
+            release=tuple(a.release),
+            rho=self.environment.rho, g=self.environment.g,
+            current=self.current.velocity, current_ramp=self.current.ramp_time,
+            seabed_y=self.seabed.y, seabed_stiffness=self.seabed.stiffness, seabed_damping=self.seabed.damping,
+            length=c.length, segments=c.segments, mass_per_length=c.mass_per_length,
+            cable_diameter=c.diameter, axial_stiffness=c.axial_stiffness, damping_ratio=c.damping_ratio,
+            cdn=c.cdn, cdt=c.cdt, can=c.can, cat=c.cat,
+            body_mass=self.slice_mass(), body_diameter=a.diameter, body_span=a.slice_span,
+            body_ca=a.added_mass_coeff, slice_fraction=a.slice_span / a.length,
+            net_buoyancy=self.net_buoyancy(),
+            hydro_model=h.model, cd=h.cd, cl0=h.cross_flow.cl0, eps_y=h.cross_flow.eps,
+            a_y=h.cross_flow.coupling, q0=h.cross_flow.q0, inline_wake=h.in_line.enabled,
+            cd_osc=h.in_line.cd_osc, eps_x=h.in_line.eps, a_x=h.in_line.coupling, p0=h.in_line.p0,
+            strouhal=h.strouhal,
+        )
+
+    def to_settings(self) -> SolverSettings:
+        """The numerical settings of this case."""
+        s = self.solver
+        return SolverSettings(duration=s.duration, integrator=s.integrator, dt=s.dt, output_dt=s.output_dt,
+                              snapshot_dt=s.snapshot_dt, initial=s.initial, rho_inf=s.rho_inf)
+
+
+class _GeometryErrors(ValueError):
+    def __init__(self, errs):
+        self.errs = errs
+        super().__init__("; ".join(f"{k}: {m}" for k, m, _ in errs))
+
+
+# ---- loading and error reports ------------------------------------------------------------------
+
+
+def _short(value: Any) -> str:
+    s = repr(value)
+    return s if len(s) <= 60 else s[:57] + "..."
+
+
+def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
+    """Names of the fields allowed at the parent of ``loc`` (for did-you-mean hints)."""
+    cls = model
+    for part in loc[:-1]:
+        if isinstance(part, int) or cls is None:
+            return []
+        f = cls.model_fields.get(part)
+        ann = getattr(f, "annotation", None)
+        cls = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return list(cls.model_fields) if cls is not None else []
+
+
+def format_validation_error(err: ValidationError, source: str, model: type[BaseModel] = Case,
+                            prefix: str = "") -> list[str]:
+    """One line per problem: ``FILE: key.path: reason (got VALUE)``."""
+    lines = []
+    for e in err.errors():
+        loc = tuple(e.get("loc", ()))
+        inner = getattr(e.get("ctx", {}).get("error"), "errs", None) if e.get("ctx") else None
+        if inner:
+            for key, msg, val in inner:
+                lines.append(f"{source}: {prefix}{key}: {msg} (got {_short(val)})")
+            continue
+        key = ".".join(str(p) for p in loc) or "(top level)"
+        msg = e.get("msg", "invalid")
+        if e.get("type") == "extra_forbidden":
+            msg = "unknown key"
+            hint = difflib.get_close_matches(str(loc[-1]), _fields_at(model, loc), n=1)
+            if hint:
+                parent = ".".join(str(p) for p in loc[:-1])
+                msg += f"; did you mean '{(parent + '.') if parent else ''}{hint[0]}'?"
+        lines.append(f"{source}: {prefix}{key}: {msg} (got {_short(e.get('input'))})")
+    return lines
+
+
+def read_yaml(path: Path) -> dict:
+    """Parse a YAML mapping; any problem is a ConfigError naming the file."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError([f"{path}: (file): cannot read: {exc.strerror}"]) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError([f"{path}: (file): not a UTF-8 text file (got binary data)"]) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError([f"{path}: (file): YAML syntax error at {where}: {problem}"]) from None
+    if data is None:
+        raise ConfigError([f"{path}: (file): empty file (expected a mapping of case keys)"])
+    if not isinstance(data, dict):
+        raise ConfigError([f"{path}: (top level): expected a mapping of keys (got {type(data).__name__})"])
+    return data
+
+
+def validate_case(data: dict, source: str, prefix: str = "") -> Case:
+    """Validate a case mapping; raises ConfigError with one line per problem."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return Case.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(format_validation_error(err, source, Case, prefix)) from None
+
+
+def load_case(path: Path) -> Case:
+    """Read and validate a case file; its name defaults to the file's stem."""
+    path = Path(path)
+    data = read_yaml(path)
+    case = validate_case(data, str(path))
+    if case.name is None:
+        case = case.model_copy(update={"name": path.stem})
+    return case

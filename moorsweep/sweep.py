@@ -1,0 +1,266 @@
+"""Sweep files: a base case, fixed overrides and swept parameters, expanded into validated jobs.
+
+A sweep file looks like::
+
+    name: velocity
+    case: paper.yaml              # a case file (relative to this file) or an inline mapping
+    set:                          # fixed overrides, dotted key paths of the case schema
+      solver.duration: 700.0
+    sweep:
+      mode: grid                  # grid (Cartesian product) | zip (element-wise)
+      params:
+        current.velocity: [0.0486, 0.0648, 0.0809]
+        cable.length: {linspace: [12, 16, 3]}     # inclusive ends (numpy.linspace)
+        cable.segments: {range: [10, 40, 10]}     # stop exclusive (numpy.arange)
+
+A file with neither ``sweep`` nor ``case`` is a single case.  Every job is validated before any
+runs; its id is a content hash of the fully resolved case (physics and numerics).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from moorsweep.config import Case, format_validation_error, read_yaml, validate_case
+from moorsweep.errors import ConfigError
+
+ID_LENGTH = 12  # hex digits of the job id used in paths and tables
+RUNTIME_FIELDS = {"name"}  # excluded from the job id: they do not change the physics
+MAX_JOBS = 100_000
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Linspace(_Strict):
+    """``{linspace: [start, stop, num]}``: num values from start to stop inclusive."""
+
+    linspace: tuple[float, float, int]
+
+    def values(self) -> list[float]:
+        a, b, n = self.linspace
+        if n < 1:
+            raise ValueError(f"linspace num must be >= 1 (got {n})")
+        return [float(x) for x in np.linspace(a, b, n)]
+
+
+class Range(_Strict):
+    """``{range: [start, stop, step]}``: start, start+step, ... below stop (numpy.arange)."""
+
+    range: tuple[float, float, float]
+
+    def values(self) -> list[float]:
+        a, b, s = self.range
+        if s == 0 or (b - a) / s < 0:
+            raise ValueError(f"range step {s} never reaches stop {b} from {a}")
+        n = int(np.floor((b - a) / s - 1e-9)) + 1
+        return [float(a + i * s) for i in range(n)]
+
+
+class SweepSpec(_Strict):
+    """The ``sweep`` section."""
+
+    mode: Literal["grid", "zip"] = "grid"
+    params: dict[str, list[Any] | Linspace | Range] = Field(min_length=1)
+
+    @field_validator("params")
+    @classmethod
+    def _nonempty(cls, v):
+        for k, spec in v.items():
+            vals = spec if isinstance(spec, list) else spec.values()
+            if len(vals) == 0:
+                raise ValueError(f"{k}: no values")
+        return v
+
+    def value_lists(self) -> dict[str, list]:
+        return {k: (s if isinstance(s, list) else s.values()) for k, s in self.params.items()}
+
+
+class SweepFile(_Strict):
+    """A sweep file (see the module docstring)."""
+
+    name: str | None = None
+    case: str | dict = Field(default_factory=dict)
+    set: dict[str, Any] = Field(default_factory=dict)
+    sweep: SweepSpec | None = None
+
+
+@dataclass
+class Job:
+    """One resolved, validated case of a sweep."""
+
+    index: int
+    coords: dict[str, Any]  # swept key -> value
+    case: Case
+    case_id: str
+    digest: str
+
+    def label(self) -> str:
+        c = " ".join(f"{k}={v}" for k, v in self.coords.items())
+        return f"#{self.index}" + (f" ({c})" if c else "")
+
+
+@dataclass
+class Plan:
+    """An expanded sweep: its name, swept keys, jobs and the resolved sweep as a mapping."""
+
+    name: str
+    swept: list[str]
+    jobs: list[Job]
+    resolved: dict
+    source: str
+
+
+def canonical_json(obj) -> str:
+    """Sorted, compact, ASCII JSON: the input of the job hash."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+
+
+def job_digest(case: Case) -> str:
+    """Full sha256 of the resolved case without runtime-only fields."""
+    data = case.model_dump(mode="json", exclude=RUNTIME_FIELDS)
+    return hashlib.sha256(canonical_json(data).encode()).hexdigest()
+
+
+def set_dotted(data: dict, key: str, value: Any, source: str) -> None:
+    """Set ``a.b.c`` in nested mappings (integer parts index lists), creating mappings as needed."""
+    parts = key.split(".")
+    if not key or any(p == "" for p in parts):
+        raise ConfigError([f"{source}: {key or '(empty key)'}: not a dotted key path"])
+    node = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(node, list):
+            try:
+                idx = int(part)
+                node[idx]
+            except (ValueError, IndexError):
+                raise ConfigError([f"{source}: {key}: '{part}' is not an index of the list "
+                                   f"(length {len(node)})"]) from None
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+            continue
+        if not isinstance(node, dict):
+            raise ConfigError([f"{source}: {key}: '{'.'.join(parts[:i])}' is not a mapping"])
+        if last:
+            node[part] = value
+        else:
+            if part not in node or node[part] is None:
+                node[part] = {}
+            node = node[part]
+
+
+def parse_set(items: list[str]) -> dict[str, Any]:
+    """``--set key.path=VALUE`` items (VALUE parsed as YAML) into a mapping."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError([f"--set: {item}: expected key.path=VALUE"])
+        k, v = item.split("=", 1)
+        try:
+            out[k.strip()] = yaml.safe_load(v)
+        except yaml.YAMLError:
+            raise ConfigError([f"--set: {k.strip()}: value is not valid YAML (got {v!r})"]) from None
+    return out
+
+
+def _combinations(spec: SweepSpec | None, source: str) -> list[dict]:
+    if spec is None:
+        return [{}]
+    lists = spec.value_lists()
+    keys = list(lists)
+    if spec.mode == "zip":
+        lengths = {k: len(v) for k, v in lists.items()}
+        if len(set(lengths.values())) > 1:
+            desc = ", ".join(f"{k}: {n}" for k, n in lengths.items())
+            raise ConfigError([f"{source}: sweep.params: zip mode needs lists of equal length (got {desc})"])
+        combos = [dict(zip(keys, vals)) for vals in zip(*lists.values())]
+    else:
+        n = int(np.prod([len(v) for v in lists.values()]))
+        if n > MAX_JOBS:
+            raise ConfigError([f"{source}: sweep.params: grid of {n} jobs exceeds the limit of {MAX_JOBS}"])
+        combos = [dict(zip(keys, vals)) for vals in itertools.product(*lists.values())]
+    return combos
+
+
+def load_plan(path: Path, overrides: dict[str, Any] | None = None) -> Plan:
+    """Read a case or sweep file, apply ``--set`` overrides, expand and validate every job."""
+    path = Path(path)
+    source = str(path)
+    data = read_yaml(path)
+    overrides = overrides or {}
+    is_sweep = "sweep" in data or "case" in data
+    if is_sweep:
+        try:
+            sf = SweepFile.model_validate(data)
+        except ValidationError as err:
+            raise ConfigError(format_validation_error(err, source, SweepFile)) from None
+        except ValueError as err:  # from value specs
+            raise ConfigError([f"{source}: sweep: {err}"]) from None
+        if isinstance(sf.case, str):
+            base_path = (path.parent / sf.case).resolve()
+            base = read_yaml(base_path)
+            base_source = str(Path(sf.case) if not Path(sf.case).is_absolute() else base_path)
+        else:
+            base, base_source = copy.deepcopy(sf.case), source
+        fixed = dict(sf.set)
+        spec = sf.sweep
+        name = sf.name or path.stem
+    else:
+        base, base_source, fixed, spec, name = data, source, {}, None, None
+    base = copy.deepcopy(base)
+    for k, v in fixed.items():
+        set_dotted(base, k, v, source)
+    for k, v in overrides.items():
+        set_dotted(base, k, v, "--set")
+    if not is_sweep:
+        name = base.get("name") if isinstance(base.get("name"), str) else path.stem
+    # --set wins over the file, also over swept values
+    swept_keys = [k for k in spec.params if k not in overrides] if spec is not None else []
+    if spec is not None:
+        spec = SweepSpec(mode=spec.mode, params={k: v for k, v in spec.params.items() if k in swept_keys}) \
+            if swept_keys else None
+    try:
+        combos = _combinations(spec, source)
+    except ValueError as err:
+        raise ConfigError([f"{source}: sweep: {err}"]) from None
+    jobs, errors = [], []
+    for i, combo in enumerate(combos):
+        d = copy.deepcopy(base)
+        try:
+            for k, v in combo.items():
+                set_dotted(d, k, v, source)
+        except ConfigError as err:
+            errors.extend(err.lines)
+            continue
+        label = " ".join(f"{k}={v}" for k, v in combo.items())
+        prefix = f"job #{i} ({label}): " if combo else ""
+        try:
+            case = validate_case(d, base_source if not combo else source, prefix)
+        except ConfigError as err:
+            errors.extend(err.lines)
+            continue
+        if case.name is None:
+            case = case.model_copy(update={"name": name})
+        digest = job_digest(case)
+        jobs.append(Job(i, combo, case, digest[:ID_LENGTH], digest))
+        if len(errors) > 50:
+            break
+    if errors:
+        raise ConfigError(errors)
+    resolved = {"name": name, "base": base, "sweep": spec.model_dump() if spec else None,
+                "overrides": overrides}
+    return Plan(name=name, swept=swept_keys, jobs=jobs, resolved=resolved, source=source)
