@@ -28,7 +28,7 @@ from moorsweep.model import SystemParams, pack
 # pseudo-transient continuation schedule
 PTC_H0 = 0.05  # first pseudo step [s]
 PTC_GROWTH = 1.6  # growth per accepted step [-]
-PTC_HMAX = 200.0  # largest pseudo step [s]; beyond it the mass term no longer matters
+PTC_HMAX = 1.0e8  # largest pseudo step [s]: the mass term becomes a mere regulariser
 PTC_TOL = 1e-10  # converged when a step moves no node by more than this [m]
 PTC_MAX_STEPS = 4000
 STIFFNESS_DX = 1e-3  # displacement for the finite-difference stiffness [m]
