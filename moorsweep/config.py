@@ -333,7 +333,7 @@ def format_validation_error(err: ValidationError, source: str, model: type[BaseM
                 lines.append(f"{source}: {prefix}{key}: {msg} (got {_short(val)})")
             continue
         key = ".".join(str(p) for p in loc) or "(top level)"
-        msg = e.get("msg", "invalid")
+        msg = e.get("msg", "invalid").removeprefix("Value error, ")
         if e.get("type") == "extra_forbidden":
             msg = "unknown key"
             hint = difflib.get_close_matches(str(loc[-1]), _fields_at(model, loc), n=1)

@@ -74,6 +74,32 @@ class SweepSpec(_Strict):
     mode: Literal["grid", "zip"] = "grid"
     params: dict[str, list[Any] | Linspace | Range] = Field(min_length=1)
 
+    @field_validator("params", mode="before")
+    @classmethod
+    def _specs(cls, v):
+        if not isinstance(v, dict):
+            return v
+        out = {}
+        for k, spec in v.items():
+            if isinstance(spec, list):
+                out[k] = spec
+                continue
+            kinds = {"linspace": Linspace, "range": Range}
+            if isinstance(spec, dict) and len(spec) == 1 and next(iter(spec)) in kinds:
+                kind = next(iter(spec))
+                val = spec[kind]
+                if not (isinstance(val, list) and len(val) == 3):
+                    raise ValueError(f"{k}: {kind} needs [start, stop, {'num' if kind == 'linspace' else 'step'}]"
+                                     f" (got {val!r})")
+                try:
+                    out[k] = kinds[kind].model_validate(spec)
+                except ValidationError:
+                    raise ValueError(f"{k}: {kind} values must be numbers (got {val!r})") from None
+                continue
+            raise ValueError(f"{k}: expected a list, {{linspace: [start, stop, num]}} or "
+                             f"{{range: [start, stop, step]}} (got {spec!r})")
+        return out
+
     @field_validator("params")
     @classmethod
     def _nonempty(cls, v):
@@ -235,6 +261,8 @@ def load_plan(path: Path, overrides: dict[str, Any] | None = None) -> Plan:
             if swept_keys else None
     try:
         combos = _combinations(spec, source)
+    except ConfigError:
+        raise
     except ValueError as err:
         raise ConfigError([f"{source}: sweep: {err}"]) from None
     jobs, errors = [], []

@@ -1,0 +1,2 @@
+analysis:
+  window: [600, 500]

@@ -1,0 +1,2 @@
+cable:
+  length: 1.0e4

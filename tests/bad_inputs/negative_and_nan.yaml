@@ -1,0 +1,4 @@
+cable:
+  length: -5
+current:
+  velocity: .nan

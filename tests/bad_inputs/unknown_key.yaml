@@ -1,0 +1,2 @@
+cable:
+  lenght: 12

@@ -1,0 +1,2 @@
+hydro:
+  model: cfd

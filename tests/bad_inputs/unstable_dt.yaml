@@ -1,0 +1,3 @@
+solver:
+  integrator: explicit
+  dt: 0.01

@@ -1,0 +1,6 @@
+case: ../../configs/paper.yaml
+sweep:
+  mode: zip
+  params:
+    current.velocity: [0.1, 0.2]
+    cable.length: [12]
