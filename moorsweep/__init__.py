@@ -4,4 +4,28 @@ Couples lumped-mass mooring cables, a rigid 2-DOF AUV slice and a reduced-order
 (wake-oscillator) hydrodynamic model, after Hu et al., J. Mar. Sci. Eng. 2025, 13, 275.
 """
 
+import hashlib as _hashlib
+import os as _os
+from pathlib import Path as _Path
+
 __version__ = "0.1.0"
+
+
+def _numba_cache_dir() -> str:
+    """A numba cache directory keyed by the hash of the compiled sources.
+
+    numba's on-disk cache is invalidated only by the file that defines a function, not by the
+    functions it calls in other files (a changed kernel would silently keep its stale machine
+    code inside a cached integrator).  Keying the directory by the source hash of every module
+    with compiled code removes that hazard; parallel workers share the directory.
+    """
+    h = _hashlib.sha256()
+    here = _Path(__file__).parent
+    for name in ("model.py", "kernels.py", "integrate.py"):
+        h.update((here / name).read_bytes())
+    base = _os.environ.get("MOORSWEEP_CACHE", str(_Path.home() / ".cache" / "moorsweep"))
+    return str(_Path(base) / "numba" / h.hexdigest()[:16])
+
+
+if "NUMBA_CACHE_DIR" not in _os.environ:
+    _os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()

@@ -20,8 +20,11 @@ Cable formulation (MoorDyn v2 ``Line::getStateDeriv``, transcribed in
 * wet weight ``-(m_i - rho V_i) g`` (Hu 2025 B_i + G_i);
 * drag on the velocity relative to the current: normal ``1/2 rho Cdn d l |v_n| v_n``, tangential
   ``1/2 rho Cdt pi d l |v_t| v_t`` (Hu 2025 D_ni, D_ti; MoorDyn item 6);
-* seabed: vertical spring-damper ``[(y_bed - y) kBot - dy/dt cBot] d l`` on nodes below the bed
-  (MoorDyn item 8, without friction).
+* seabed: vertical spring-damper ``[(y_bed - y) kBot - dy/dt cBot r] d l`` on nodes below the bed
+  (MoorDyn item 8, without friction), with two departures: the damping fades in linearly over
+  the first ``SEABED_RAMP`` of penetration (r = min(1, pen/SEABED_RAMP)), and the contact force
+  is never negative.  MoorDyn's force jumps by cBot v d l at first contact and can pull a
+  rising node down; the continuous form lets Newton converge through touch-downs.
 
 AUV slice (viv-rom.md section 1.7): drag and lift on the relative velocity
 ``U_rel = U e_x - V``: ``F = 1/2 rho D s |U_rel| [C_D U_rel + C_L e_z x U_rel]`` with
@@ -44,6 +47,7 @@ from moorsweep.model import (
 )
 
 _CACHE = True
+SEABED_RAMP = 1.0e-3  # penetration over which the seabed damping fades in [m] (assumed; 5x the static 0.2 mm)
 
 
 @njit(cache=_CACHE)
@@ -189,13 +193,20 @@ def line_forces(P, r, v, t, F, M, Kseg, Dseg, Kn, Cn, Tseg, jac):
                 Cn[li, i, 0, 1] -= 2.0 * kt * vq * tx * ty
                 Cn[li, i, 1, 0] -= 2.0 * kt * vq * tx * ty
                 Cn[li, i, 1, 1] -= 2.0 * kt * vq * ty * ty
-            # seabed contact
+            # seabed contact: spring kBot and damping cBot per contact area (MoorDyn), but the
+            # damping fades in over the first SEABED_RAMP of penetration and the force never
+            # pulls down (MoorDyn's jumps to -cBot v at first contact and can adhere); a force
+            # continuous in position is what lets Newton converge through touch-downs
             pen = ybed - r[li, i, 1]
             if pen > 0.0:
-                F[li, i, 1] += (pen * kb - v[li, i, 1] * cb) * d * ln
-                if jac:
-                    Kn[li, i, 1, 1] -= kb * d * ln
-                    Cn[li, i, 1, 1] -= cb * d * ln
+                ramp = min(1.0, pen / SEABED_RAMP)
+                fb = (pen * kb - v[li, i, 1] * cb * ramp) * d * ln
+                if fb > 0.0:
+                    F[li, i, 1] += fb
+                    if jac:
+                        dramp = 1.0 / SEABED_RAMP if pen < SEABED_RAMP else 0.0
+                        Kn[li, i, 1, 1] -= (kb - v[li, i, 1] * cb * dramp) * d * ln
+                        Cn[li, i, 1, 1] -= cb * ramp * d * ln
     return emax
 
 

@@ -81,7 +81,7 @@ class SweepSpec(_Strict):
             return v
         out = {}
         for k, spec in v.items():
-            if isinstance(spec, list):
+            if isinstance(spec, (list, Linspace, Range)):
                 out[k] = spec
                 continue
             kinds = {"linspace": Linspace, "range": Range}

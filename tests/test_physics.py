@@ -40,7 +40,8 @@ def test_catenary_against_moorpy(case):
 
     Issue 2 asks for < 0.1 % in end tension at N = 50 on the suspended line; the line partly
     on the seabed has the spring seabed (penetration w/(kBot d) = 1.7 mm) and a touchdown point
-    between nodes, so its bound is 0.3 % at N = 50 (measured 0.0x %, see the issue note).
+    between nodes, so its bound is 0.3 % at N = 50 (measured: -0.0087 % at N = 50, and a
+    non-monotonic +4.6, -1.36, -0.30 % at N = 5, 10, 20 as the touchdown point moves between nodes).
     """
     if case == "suspended":
         anchor, kw, cb = (-50.0, 0.0), {}, -100.0  # CB < 0: no seabed contact in MoorPy
