@@ -71,8 +71,22 @@ class Seabed(Strict):
                         ge=0, allow_inf_nan=False)
 
 
+class Springs(Strict):
+    """Linear spring rig replacing the cables (VIV validation cases, viv-rom.md section 5.3)."""
+
+    stiffness: tuple[float, float] = _f((10.0, 10.0), "N/m", "assumed: test rig",
+                                        "Spring stiffness (k_x, k_y) from the release point.")
+    damping_ratio: tuple[float, float] = _f((0.0, 0.0), "-", "assumed: test rig",
+                                            "Structural damping ratios (zeta_x, zeta_y) of mass + added mass.")
+    fix_x: bool = _f(False, "-", "assumed: 1-DOF rig", "Hold x fixed (cross-flow-only rig).")
+
+
 class Mooring(Strict):
     """Anchor positions; one line per anchor, each ending at the AUV centre."""
+
+    model: Literal["cables", "springs"] = _f("cables", "-", "Hu 2025 (cables)",
+                                             "cables: lumped-mass lines; springs: linear spring rig.")
+    springs: Springs = Field(default_factory=Springs)
 
     anchors: list[tuple[float, float]] = _f(
         [tuple(a) for a in DEFAULT_ANCHORS], "m",
@@ -156,6 +170,12 @@ class Hydro(Strict):
     cd: float = _f(1.2, "-", "viv-rom.md 5.2 (subcritical fixed cylinder)", "Mean drag coefficient C_D0.",
                    ge=0, allow_inf_nan=False)
     strouhal: float = _f(0.2, "-", "Facchinetti et al. 2004", "Strouhal number.", gt=0, le=1.0, allow_inf_nan=False)
+    drag_amplification: Literal["none", "blevins", "vandiver"] = _f(
+        "none", "-", "viv-rom.md sections 1.7, 5.2",
+        "Mean-drag amplification with the running cross-flow amplitude: none, blevins 1 + 2.1 A/D, "
+        "vandiver 1 + 1.043 (2 A_rms/D)^0.65.")
+    daf_window: float = _f(2.0, "-", "viv-rom.md 5.2 (amplitude_window_cycles)",
+                           "Averaging time of the running amplitude, in Strouhal periods.", gt=0, allow_inf_nan=False)
     cross_flow: CrossFlowWake = Field(default_factory=CrossFlowWake)
     in_line: InLineWake = Field(default_factory=InLineWake)
 
@@ -206,7 +226,8 @@ class Case(Strict):
     def _geometry(self):
         errs = []
         x0, y0 = self.auv.release
-        for i, (ax, ay) in enumerate(self.mooring.anchors):
+        anchors = self.mooring.anchors if self.mooring.model == "cables" else []
+        for i, (ax, ay) in enumerate(anchors):
             if not (math.isfinite(ax) and math.isfinite(ay)):
                 errs.append((f"mooring.anchors.{i}", "must be finite", [ax, ay]))
                 continue
@@ -271,7 +292,7 @@ class Case(Strict):
         """The plain physical parameters of this case."""
         a, c, h = self.auv, self.cable, self.hydro
         return SystemParams(
-            anchors=np.array(self.mooring.anchors, dtype=float),
+            anchors=np.array(self.mooring.anchors if self.mooring.model == "cables" else [], float).reshape(-1, 2),
             release=tuple(a.release),
             rho=self.environment.rho, g=self.environment.g,
             current=self.current.velocity, current_ramp=self.current.ramp_time,
@@ -285,7 +306,10 @@ class Case(Strict):
             hydro_model=h.model, cd=h.cd, cl0=h.cross_flow.cl0, eps_y=h.cross_flow.eps,
             a_y=h.cross_flow.coupling, q0=h.cross_flow.q0, inline_wake=h.in_line.enabled,
             cd_osc=h.in_line.cd_osc, eps_x=h.in_line.eps, a_x=h.in_line.coupling, p0=h.in_line.p0,
-            strouhal=h.strouhal,
+            strouhal=h.strouhal, drag_amplification=h.drag_amplification, daf_window=h.daf_window,
+            spring_stiffness=tuple(self.mooring.springs.stiffness) if self.mooring.model == "springs" else (0.0, 0.0),
+            spring_damping_ratio=tuple(self.mooring.springs.damping_ratio),
+            fix_x=self.mooring.model == "springs" and self.mooring.springs.fix_x,
         )
 
     def to_settings(self) -> SolverSettings:

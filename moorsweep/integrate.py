@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from moorsweep.kernels import body_hydro, body_totals, line_forces, solve2, wake_rhs
-from moorsweep.model import I_AX, I_AY, I_DB, I_FRAC, I_HMODEL, I_INLINE
+from moorsweep.kernels import body_hydro, body_totals, line_forces, solve2, update_daf, wake_rhs
+from moorsweep.model import I_AX, I_AY, I_CX, I_CY, I_DB, I_FIXX, I_FRAC, I_HMODEL, I_INLINE, I_KX, I_KY
 
 _CACHE = True
 
@@ -77,10 +77,13 @@ def accelerations(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw,
         v[li, N, 1] = V[1]
     emax = line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
     body_hydro(P, V, wk, t, Fh, dFdV, dFdw)
-    body_totals(P, F, M, Fh, Mb, Fb)
+    body_totals(P, F, M, Fh, Mb, Fb, R, V)
     if lock_body:
         aR[0] = 0.0
         aR[1] = 0.0
+    elif P[I_FIXX] > 0.0:
+        aR[0] = 0.0
+        aR[1] = Fb[1] / Mb[1, 1]
     else:
         aR[0], aR[1] = solve2(Mb, Fb[0], Fb[1])
     for li in range(nl):
@@ -269,6 +272,7 @@ def run_explicit(P, r, v, R, V, wk, t0, dt, nsteps, out_every, snap_every, strai
             elif stage == 2:
                 y[:] = y0 + dt * kk
         y[:] = y0 + dt / 6.0 * acc
+        update_daf(P, y[2 * n + 1], dt)
         t = t0 + (step + 1) * dt
     # unpack final state
     r[:] = y[:n].reshape((nl, N + 1, 2))
@@ -421,7 +425,7 @@ def galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, lock_bo
                 va[li, N, c] = Va[c]
         line_forces(P, ra, va, ta, F, M, Ks, Ds, Kn, Cn, T, True)
         body_hydro(P, Va, wka, ta, Fh, dFdV, dFdw)
-        body_totals(P, F, M, Fh, Mb, Fb)
+        body_totals(P, F, M, Fh, Mb, Fb, Ra, Va)
         gq, gp, dq, dqd, dp, dpd = wake_rhs(P, wka, ta)
         # body + wake block (rows X, Y, q, p) and its residual (negated: rb = -G)
         for x in range(4):
@@ -444,6 +448,7 @@ def galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, lock_bo
                         kxy += f * (-Ks[li, N - 1, x, y] + Kn[li, N, x, y])
                         cxy += f * (-Ds[li, N - 1, x, y] + Cn[li, N, x, y])
                     Jb[x, y] = cm * Mb[x, y] - ck * kxy - cc * cxy
+                Jb[x, x] += ck * (P[I_KX] if x == 0 else P[I_KY]) + cc * (P[I_CX] if x == 0 else P[I_CY])
                 if not lock_wake:
                     Jb[x, 2] = -ck * dFdw[x, 0]
                     Jb[x, 3] = -ck * dFdw[x, 1]
@@ -494,6 +499,11 @@ def galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, lock_bo
                             rb[x] -= cpl * Xs[li, ni - 1, y, 0]
                             for z in range(2):
                                 Jb[x, z] -= cpl * Xs[li, ni - 1, y, 1 + z]
+        if P[I_FIXX] > 0.0 and not lock_body:
+            for y in range(4):
+                Jb[0, y] = 0.0
+            Jb[0, 0] = 1.0
+            rb[0] = -An[0]
         db = np.linalg.solve(Jb, rb)
         if lock_body:
             db[0] = 0.0
@@ -598,5 +608,6 @@ def run_implicit(P, r, v, a, R, V, A, wk, wa, t0, dt, nsteps, out_every, snap_ev
                     nsub *= 2
             if not ok:
                 return NEWTON, t, n_sub
+        update_daf(P, R[1], dt)
         t = t0 + (step + 1) * dt
     return OK, t, n_sub

@@ -41,6 +41,7 @@ import numpy as np
 from numba import njit
 
 from moorsweep.model import (
+    I_CX, I_CY, I_DAF, I_DAFTAU, I_DAFV, I_FIXX, I_KX, I_KY, I_MS, I_XREL, I_YM, I_YREL,
     I_AX, I_AY, I_BA, I_BNET, I_CAN, I_CAT, I_CBOT, I_CD, I_CDN, I_CDOSC, I_CDT, I_CL0, I_D,
     I_DB, I_EA, I_EPSX, I_EPSY, I_FRAC, I_G, I_HMODEL, I_INLINE, I_KBOT, I_L, I_MAB, I_MB, I_N,
     I_RAMP, I_RHO, I_SPAN, I_ST, I_U, I_W, I_YBED,
@@ -230,7 +231,7 @@ def body_hydro(P, V, wk, t, Fh, dFdV, dFdw):
     uy = -V[1]
     un = np.sqrt(ux * ux + uy * uy)
     k = 0.5 * P[I_RHO] * P[I_DB] * P[I_SPAN]
-    cd = P[I_CD]
+    cd = P[I_CD] * P[I_DAFV]
     cl = 0.0
     if model == 2:
         cl = 0.5 * P[I_CL0] * wk[0]
@@ -285,11 +286,34 @@ def wake_rhs(P, wk, t):
 
 
 @njit(cache=_CACHE)
-def body_totals(P, F, M, Fh, Mb, Fb):
+def update_daf(P, y, dt):
+    """Advance the running mean and mean square of y [m] by dt [s]; set the drag amplification.
+
+    Exponential averages with time constant ``daf_window`` Strouhal periods; A_rms = sqrt(ms).
+    Blevins: DAF = 1 + 2.1 sqrt(2) A_rms / D; Vandiver: 1 + 1.043 (2 A_rms / D)^0.65
+    (viv-rom.md section 5.2).  Lagged by one step in both integrators (the averages are slow).
+    """
+    kind = int(P[I_DAF])
+    if kind == 0:
+        return
+    a = min(1.0, dt / P[I_DAFTAU])
+    P[I_YM] += a * (y - P[I_YM])
+    dev = y - P[I_YM]
+    P[I_MS] += a * (dev * dev - P[I_MS])
+    arms = np.sqrt(max(P[I_MS], 0.0)) / P[I_DB]
+    if kind == 1:
+        P[I_DAFV] = 1.0 + 2.1 * np.sqrt(2.0) * arms
+    else:
+        P[I_DAFV] = 1.0 + 1.043 * (2.0 * arms) ** 0.65
+
+
+@njit(cache=_CACHE)
+def body_totals(P, F, M, Fh, Mb, Fb, R, V):
     """Mass matrix ``Mb`` [kg] and force ``Fb`` [N] of the slice, cables' end nodes included.
 
     The slice carries ``slice_fraction`` of every line's fairlead-node force and inertia
-    (Hu 2025: (F1 + F2)/7), plus its net buoyancy and the hydrodynamic force.
+    (Hu 2025: (F1 + F2)/7), plus its net buoyancy, the hydrodynamic force and, on the spring
+    rig, the linear spring-dampers ``-k (R - R_release) - c V``.
     """
     N = F.shape[1] - 1
     f = P[I_FRAC]
@@ -298,8 +322,8 @@ def body_totals(P, F, M, Fh, Mb, Fb):
     Mb[0, 1] = 0.0
     Mb[1, 0] = 0.0
     Mb[1, 1] = mb
-    Fb[0] = Fh[0]
-    Fb[1] = Fh[1] + P[I_BNET]
+    Fb[0] = Fh[0] - P[I_KX] * (R[0] - P[I_XREL]) - P[I_CX] * V[0]
+    Fb[1] = Fh[1] + P[I_BNET] - P[I_KY] * (R[1] - P[I_YREL]) - P[I_CY] * V[1]
     for li in range(F.shape[0]):
         for a in range(2):
             Fb[a] += f * F[li, N, a]

@@ -23,8 +23,12 @@ HYDRO_MODELS = {"none": 0, "morison": 1, "wake2dof": 2}
     I_L, I_N, I_W, I_D, I_EA, I_BA, I_CDN, I_CDT, I_CAN, I_CAT,
     I_MB, I_MAB, I_DB, I_SPAN, I_FRAC, I_BNET,
     I_HMODEL, I_CD, I_CL0, I_EPSY, I_AY, I_INLINE, I_CDOSC, I_EPSX, I_AX, I_ST,
-    I_XREL, I_YREL, I_NPAR,
-) = range(36)
+    I_XREL, I_YREL, I_KX, I_KY, I_CX, I_CY, I_FIXX, I_DAF, I_DAFTAU,
+    I_DAFV, I_YM, I_MS,  # lagged DAF state slots, updated after every step (see kernels.update_daf)
+    I_NPAR,
+) = range(46)
+
+DRAG_AMPLIFICATION = {"none": 0, "blevins": 1, "vandiver": 2}
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,16 @@ class SystemParams:
         epsilon, coupling, initial p.
     strouhal : float
         Strouhal number St [-]; Omega_f = 2 pi St U / D.
+    spring_stiffness, spring_damping_ratio : tuple
+        Linear springs (k_x, k_y) [N/m] from the release point to the AUV, with structural
+        damping ratios (zeta_x, zeta_y) [-] of the slice mass + added mass: the test rig of the
+        VIV validation cases (used with no lines, ``anchors`` of shape (0, 2)).
+    fix_x : bool
+        Hold x fixed (1-DOF cross-flow rig).
+    drag_amplification, daf_window : str, float
+        Mean-drag amplification C_D0 -> C_D0 DAF(A*_y): ``none``, ``blevins`` (1 + 2.1 A*) or
+        ``vandiver`` (1 + 1.043 (2 A*_rms)^0.65) (viv-rom.md 5.2), with A* from a running RMS of
+        y over ``daf_window`` Strouhal periods [-].
     """
 
     anchors: np.ndarray
@@ -106,13 +120,18 @@ class SystemParams:
     a_x: float = 12.0
     p0: float = 0.1
     strouhal: float = 0.2
+    spring_stiffness: tuple[float, float] = (0.0, 0.0)
+    spring_damping_ratio: tuple[float, float] = (0.0, 0.0)
+    fix_x: bool = False
+    drag_amplification: str = "none"
+    daf_window: float = 2.0
     extra: dict = field(default_factory=dict)
 
     # ---- derived quantities -------------------------------------------------------------
     @property
     def n_lines(self) -> int:
-        """Number of mooring lines [-]."""
-        return int(np.asarray(self.anchors).shape[0])
+        """Number of mooring lines [-] (0 for the spring rig)."""
+        return int(np.asarray(self.anchors).reshape(-1, 2).shape[0])
 
     @property
     def body_added_mass(self) -> float:
@@ -206,4 +225,15 @@ def pack(p: SystemParams) -> np.ndarray:
     v[I_ST] = p.strouhal
     v[I_XREL] = p.release[0]
     v[I_YREL] = p.release[1]
+    mtot = p.body_mass + p.body_added_mass
+    v[I_KX], v[I_KY] = p.spring_stiffness
+    v[I_CX] = 2.0 * p.spring_damping_ratio[0] * np.sqrt(max(p.spring_stiffness[0], 0.0) * mtot)
+    v[I_CY] = 2.0 * p.spring_damping_ratio[1] * np.sqrt(max(p.spring_stiffness[1], 0.0) * mtot)
+    v[I_FIXX] = 1.0 if p.fix_x else 0.0
+    v[I_DAF] = DRAG_AMPLIFICATION[p.drag_amplification]
+    om = p.shedding_omega()
+    v[I_DAFTAU] = p.daf_window * 2.0 * np.pi / om if om > 0 else 1.0
+    v[I_DAFV] = 1.0
+    v[I_YM] = p.release[1]
+    v[I_MS] = 0.0
     return v

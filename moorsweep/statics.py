@@ -111,7 +111,7 @@ def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, wo
             if h < 1e-6:
                 raise SolverError("static equilibrium: pseudo-transient continuation stalled", 0.0)
             continue
-        move = max(np.abs(s.r - r_old).max(), np.abs(s.R - R_old).max())
+        move = max(np.abs(s.r - r_old).max(initial=0.0), np.abs(s.R - R_old).max())
         s.v[:] = 0.0
         s.V[:] = 0.0
         a[:] = 0.0
@@ -134,7 +134,7 @@ def body_force(p: SystemParams, s: State, P=None, work=None):
         s.v[li, N] = s.V
     line_forces(P, s.r, s.v, 1e9, work.F, work.M, work.Ks, work.Ds, work.Kn, work.Cn, work.T, False)
     body_hydro(P, s.V, np.zeros(4), 1e9, work.Fh, work.dFdV, work.dFdw)
-    body_totals(P, work.F, work.M, work.Fh, work.Mb, work.Fb)
+    body_totals(P, work.F, work.M, work.Fh, work.Mb, work.Fb, s.R, s.V)
     return work.Fb.copy(), work.Mb.copy(), work.T.copy()
 
 
@@ -186,4 +186,5 @@ def compute_statics(p: SystemParams) -> Statics:
             fs.append(body_force(p, s, P, work)[0])
         K[:, j] = -(fs[0] - fs[1]) / (2.0 * STIFFNESS_DX)
     tx, ty = natural_periods(K, Mb)
-    return Statics(held, eq, float(eq.R[0]), float(eq.R[1]), T[:, -1].copy(), K, Mb, tx, ty)
+    tf = T[:, -1].copy() if T.shape[0] else np.zeros(0)
+    return Statics(held, eq, float(eq.R[0]), float(eq.R[1]), tf, K, Mb, tx, ty)

@@ -211,3 +211,29 @@ def test_implicit_matches_explicit_reference():
     assert mi["amp_y_m"] == pytest.approx(me["amp_y_m"], rel=0.02)
     assert mi["period_y_s"] == pytest.approx(me["period_y_s"], rel=0.01)
     assert mi["period_x_s"] == pytest.approx(me["period_x_s"], rel=0.01)
+
+
+def test_spring_rig_analytic():
+    """Linear spring rig (no cables, no hydro): equilibrium B/k, T = 2 pi sqrt(m/k), damped
+    frequency sqrt(1 - zeta^2) omega and decay exp(-zeta omega t) (analytic oscillator).
+
+    Tolerances: statics to 1e-6 (finite-difference stiffness of a linear spring is exact up to
+    round-off); frequency 1e-3 (periodogram refinement on ~16 cycles, metrics tests show < 3e-4);
+    decay rate 2 % (fit through the sampled peaks, 0.25 s sampling of a 24 s period; the
+    generalised-alpha numerical damping at omega dt = 0.013 is ~1e-5 per cycle).
+    """
+    p = SystemParams(anchors=np.zeros((0, 2)), hydro_model="none", spring_stiffness=(20.0, 30.0),
+                     spring_damping_ratio=(0.0, 0.02), net_buoyancy=3.0, current=0.0)
+    r = simulate(p, SolverSettings(duration=400.0, initial="held"))
+    m = p.body_mass + p.body_added_mass
+    assert r.statics.y_eq == pytest.approx(3.0 / 30.0, rel=1e-6)
+    assert r.statics.period_nx == pytest.approx(2 * np.pi * np.sqrt(m / 20.0), rel=1e-6)
+    assert r.statics.period_ny == pytest.approx(2 * np.pi * np.sqrt(m / 30.0), rel=1e-6)
+    t, y = r.series["t"], r.series["y"] - 0.1
+    wn = np.sqrt(30.0 / m)
+    assert dominant_frequency(t, y) == pytest.approx(wn * np.sqrt(1 - 0.02**2) / (2 * np.pi), rel=1e-3)
+    from scipy.signal import find_peaks
+
+    pk, _ = find_peaks(y)
+    slope = np.polyfit(t[pk], np.log(y[pk]), 1)[0]  # envelope exp(-zeta omega_n t)
+    assert -slope == pytest.approx(0.02 * wn, rel=0.02)
