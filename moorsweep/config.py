@@ -255,7 +255,7 @@ class Case(Strict):
             lim = self.to_params().explicit_dt_limit()
             if self.solver.dt > lim:
                 errs.append(("solver.dt", f"unstable for the explicit integrator: the cable's axial modes need "
-                             f"dt <= {lim:.3g} s (RK4 limit 2.785/omega_max)", self.solver.dt))
+                             f"dt <= {lim:.3g} s (RK4 limit 2.6/|lambda|max)", self.solver.dt))
         if self.solver.dt is not None and self.solver.dt > self.solver.output_dt + 1e-12:
             errs.append(("solver.dt", f"is longer than solver.output_dt ({self.solver.output_dt})", self.solver.dt))
         if errs:

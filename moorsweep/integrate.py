@@ -3,7 +3,7 @@
 Two integrators share the force kernels of :mod:`moorsweep.kernels`:
 
 * ``explicit``: classical RK4 on the first-order system, the cross-check reference.  Its step is
-  bound by the cable's axial waves (dt <= 2.785/omega_max, :meth:`SystemParams.explicit_dt_limit`).
+  bound by the cable's axial waves (dt <= 2.6/|lambda|max, :meth:`SystemParams.explicit_dt_limit`).
 * ``implicit``: generalised-alpha (Chung & Hulbert 1993, J. Appl. Mech. 60, 371) on the
   second-order system, Newton on the accelerations of all nodes, the AUV and the wake
   variables.  Each line's Jacobian is block-tridiagonal (2x2 blocks) and is eliminated by the

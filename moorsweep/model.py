@@ -177,14 +177,18 @@ class SystemParams:
     def explicit_dt_limit(self) -> float:
         """Largest stable RK4 step [s] for the cable's axial modes.
 
-        RK4's real-axis stability limit is |z| <= 2.785; with critical segment damping
-        (zeta = 1) the top mode is a double real eigenvalue -omega (moordyn-moorpy.md section
-        4.2), so dt <= 2.785 / omega_max; seabed contact adds omega = sqrt(kBot d l / m_node).
+        The top axial mode has eigenvalues -omega (zeta +- sqrt(zeta^2 - 1)); for zeta <= 1 their
+        modulus is omega, above it the fast one grows to omega (zeta + sqrt(zeta^2 - 1)).  RK4's
+        stability region reaches 2.785 on the real axis and at least 2.6 in every direction of
+        the left half-plane, so dt <= 2.6 / |lambda|max (moordyn-moorpy.md section 4.2 for the
+        RK2 analogue); seabed contact adds omega = sqrt(kBot d l / m_node).
         """
         l0 = self.length / self.segments
         m_node = self.mass_per_length * l0
         w_bed = np.sqrt(self.seabed_stiffness * self.cable_diameter * l0 / m_node)
-        return 2.785 / max(self.axial_omega_max(), w_bed)
+        z = self.damping_ratio
+        lam = self.axial_omega_max() * max(1.0, z + np.sqrt(max(z * z - 1.0, 0.0)))
+        return 2.6 / max(lam, w_bed)
 
 
 def pack(p: SystemParams) -> np.ndarray:

@@ -87,8 +87,13 @@ def initial_guess(p: SystemParams, body=None) -> State:
     return State(r, np.zeros_like(r), R, np.zeros(2), np.zeros(4))
 
 
-def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, work=None) -> State:
-    """Static equilibrium from ``state`` (AUV held where it is if ``lock_body``)."""
+def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, work=None,
+                      t_eval: float = 1e9) -> State:
+    """Static equilibrium from ``state`` (AUV held where it is if ``lock_body``).
+
+    ``t_eval`` [s] is the time at which the (ramped) current is taken: the default is after
+    any ramp, i.e. the full current.
+    """
     P = pack(p) if P is None else P
     nl, N = p.n_lines, p.segments
     work = Work(nl, N) if work is None else work
@@ -100,7 +105,6 @@ def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, wo
     A = np.zeros(2)
     wa = np.zeros(2)
     h = PTC_H0
-    t_eval = 1e9  # any time after the current ramp
     for _ in range(PTC_MAX_STEPS):
         r_old = s.r.copy()
         R_old = s.R.copy()
@@ -173,7 +177,8 @@ def compute_statics(p: SystemParams) -> Statics:
     """Held-cable equilibrium, whole-system equilibrium and natural periods of ``p``."""
     P = pack(p)
     work = Work(p.n_lines, p.segments)
-    held = solve_equilibrium(p, initial_guess(p), lock_body=True, P=P, work=work)
+    # the held (release) state sees the current at t = 0: none yet if the current ramps up
+    held = solve_equilibrium(p, initial_guess(p), lock_body=True, P=P, work=work, t_eval=0.0)
     eq = solve_equilibrium(p, held, lock_body=False, P=P, work=work)
     _, Mb, T = body_force(p, eq, P, work)
     K = np.zeros((2, 2))
