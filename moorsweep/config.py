@@ -24,13 +24,17 @@ from moorsweep.simulate import SolverSettings
 
 SCHEMA_VERSION = 1
 
-# Default geometry: NOT given by Hu 2025.  Assumed: two anchors on a flat seabed 8 m below the
-# release point and 8 m up- and downstream of it, so a 12 m line is 0.69 m longer than the
-# anchor-release distance (11.31 m) and starts slack, as the paper describes ("the cable
-# gradually transitions from a relaxed state to a taut state").  The reproduction study
-# (issue 5) may move it; change it here only.
-DEFAULT_ANCHORS = ((-8.0, -8.0), (8.0, -8.0))
-DEFAULT_SEABED_Y = -8.0
+# Default geometry: NOT given by Hu 2025.  Chosen by the geometry study
+# (`python -m moorsweep.paper_study`, docs/paper_study.md): anchors on a flat seabed 6 m below
+# the release point and 10 m up- and downstream scored best against the paper's qualitative
+# findings (2 of 8 for every geometry tried; ties broken by the amplitude distance).  A 12 m line
+# is then 0.34 m longer than the anchor-release distance (11.66 m) and starts slack, as the
+# paper describes.  Only a/L matters while no line touches the seabed: the depth shifts the
+# whole picture vertically.  Change it here only.
+DEFAULT_ANCHORS = ((-10.0, -6.0), (10.0, -6.0))
+DEFAULT_SEABED_Y = -6.0
+CALIBRATED_CL0 = 0.6  # docs/calibration.md: best of the grid, rms log misfit 0.11 to the Griffin plot
+CALIBRATED_EPS = 0.8
 MAX_STRAIN_REACH = 0.02  # anchors farther than L (1 + this) cannot be reached (steel wire ~1-2 %)
 
 
@@ -143,10 +147,13 @@ class Auv(Strict):
 class CrossFlowWake(Strict):
     """Cross-flow van der Pol wake oscillator q (lift)."""
 
-    cl0: float = _f(0.3, "-", "Facchinetti et al. 2004", "Fixed-cylinder lift amplitude C_L0 (C_L = C_L0 q/2).",
+    cl0: float = _f(0.3, "-", "hydro.coefficients (calibrated 0.6; literature 0.3, Facchinetti et al. 2004)",
+                    "Fixed-cylinder lift amplitude C_L0 (C_L = C_L0 q/2).",
                     ge=0, allow_inf_nan=False)
-    eps: float = _f(0.3, "-", "Facchinetti et al. 2004", "van der Pol parameter epsilon.", gt=0, allow_inf_nan=False)
-    coupling: float = _f(12.0, "-", "Facchinetti et al. 2004", "Acceleration coupling A.", ge=0, allow_inf_nan=False)
+    eps: float = _f(0.3, "-", "hydro.coefficients (calibrated 0.8; literature 0.3, Facchinetti et al. 2004)",
+                    "van der Pol parameter epsilon.", gt=0, allow_inf_nan=False)
+    coupling: float = _f(12.0, "-", "hydro.coefficients (both sets: 12, Facchinetti et al. 2004)",
+                         "Acceleration coupling A.", ge=0, allow_inf_nan=False)
     q0: float = _f(0.1, "-", "viv-rom.md section 5.2", "Initial q.", allow_inf_nan=False)
 
 
@@ -161,8 +168,42 @@ class InLineWake(Strict):
     p0: float = _f(0.1, "-", "viv-rom.md section 5.2", "Initial p.", allow_inf_nan=False)
 
 
+# Named wake-oscillator coefficient sets.  Values a case file sets explicitly win over the set.
+COEFFICIENT_SETS = {
+    # Facchinetti, de Langre & Biolley (2004); in-line after Srinil & Zanganeh (2012)
+    "literature": {"cross_flow": {"cl0": 0.3, "eps": 0.3, "coupling": 12.0},
+                   "in_line": {"cd_osc": 0.2, "eps": 0.3, "coupling": 12.0}},
+    # fitted on the 1-DOF spring rig at m* = 0.9 to the Govardhan & Williamson (2006) Griffin
+    # plot: `python -m moorsweep.calibration` (docs/calibration.md, docs/calibration_grid.csv)
+    "calibrated": {"cross_flow": {"cl0": CALIBRATED_CL0, "eps": CALIBRATED_EPS, "coupling": 12.0},
+                   "in_line": {"cd_osc": 0.2, "eps": 0.3, "coupling": 12.0}},
+}
+
+
 class Hydro(Strict):
     """Reduced-order hydrodynamic force on the AUV slice (replaces Hu 2025's Fluent CFD)."""
+
+    coefficients: Literal["calibrated", "literature"] = _f(
+        "calibrated", "-", "docs/calibration.md; Facchinetti et al. 2004",
+        "Named wake-oscillator coefficient set; fields given under cross_flow/in_line override it.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _fill_set(cls, data):
+        if not isinstance(data, dict):
+            return data
+        name = data.get("coefficients", "calibrated")
+        preset = COEFFICIENT_SETS.get(name)
+        if preset is None:
+            return data  # the Literal check reports the bad name
+        data = dict(data)
+        for section, vals in preset.items():
+            given = data.get(section)
+            if given is None:
+                data[section] = dict(vals)
+            elif isinstance(given, dict):
+                data[section] = {**vals, **given}
+        return data
 
     model: Literal["none", "morison", "wake2dof"] = _f(
         "wake2dof", "-", "viv-rom.md section 5.1",

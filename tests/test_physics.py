@@ -114,9 +114,9 @@ def test_wake_oscillator_clamped_body():
 
     q limit cycle 2.00 +- 1 %, lift amplitude 1/2 rho U^2 D C_L0 +- 1 %, mean drag
     1/2 rho U^2 D C_D0 +- 0.5 % (all viv-rom.md V0).  Lift frequency: V0 asks St U/D +- 0.5 %,
-    but the van der Pol limit cycle itself runs at Omega (1 - eps^2/16 + O(eps^4))
+    but the van der Pol limit cycle itself runs at Omega (1 - eps^2/16 + 17 eps^4/3072 + O(eps^6))
     (Lindstedt-Poincare; -0.56 % for eps = 0.3), so we assert that analytic value within 0.2 %
-    (O(eps^4) = 5e-5, plus the generalised-alpha phase error at dt = T_St/200, ~1e-3).  The body is clamped by
+    (O(eps^6) ~ 3e-8, plus the generalised-alpha phase error at dt = T_St/200, ~1e-3).  The body is clamped by
     giving it 1e12 kg (displacement ~1e-12 m).
     """
     U = 0.08
@@ -129,7 +129,7 @@ def test_wake_oscillator_clamped_body():
     assert 0.5 * (q[win].max() - q[win].min()) == pytest.approx(2.0, rel=0.01)
     f0 = 0.5 * p.rho * U**2 * p.body_diameter
     assert 0.5 * (fy[win].max() - fy[win].min()) == pytest.approx(f0 * p.cl0, rel=0.01)
-    f_vdp = p.strouhal * U / p.body_diameter * (1.0 - p.eps_y**2 / 16.0)
+    f_vdp = p.strouhal * U / p.body_diameter * (1.0 - p.eps_y**2 / 16.0 + 17.0 * p.eps_y**4 / 3072.0)
     assert dominant_frequency(t[win], fy[win]) == pytest.approx(f_vdp, rel=0.002)
     assert fx[win].mean() == pytest.approx(f0 * p.cd, rel=0.005)
 

@@ -69,7 +69,7 @@ def test_job_id_stable_and_insensitive_to_key_order_and_int_float(tmp_path):
     assert load_plan(CONFIGS / "paper.yaml").jobs[0].case_id == GOLDEN_PAPER_ID
 
 
-GOLDEN_PAPER_ID = "e418424891c2"
+GOLDEN_PAPER_ID = "dc89e44ceffc"
 
 
 def test_identical_jobs_share_an_id_across_sweeps():
