@@ -81,6 +81,18 @@ def main() -> int:
     window = (500.0, 700.0)
     rows, fails = [], []
 
+    # first-call compile time, measured in a fresh process with an empty numba cache
+    code = ("import time; t0 = time.perf_counter(); from moorsweep.config import load_case; "
+            "from moorsweep.simulate import simulate; from dataclasses import replace; "
+            f"c = load_case({str(ROOT / 'configs' / 'paper.yaml')!r}); "
+            "simulate(c.to_params(), replace(c.to_settings(), duration=1.0)); print(time.perf_counter() - t0)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        env["MOORSWEEP_CACHE"] = cache
+        t_cold = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                      check=True).stdout.split()[-1])
+        t_warm = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                      check=True).stdout.split()[-1])
     simulate(p, s)  # warm-up: JIT cache load / compile
     t_imp, res_imp = best_of(lambda: simulate(p, s))
     m_imp = metrics(res_imp, window)
@@ -146,7 +158,9 @@ def main() -> int:
         print(f"  {k:<22} implicit {a:10.5g}  reference {b:10.5g}  error {100 * err:6.3f} %  (target {100 * tol:.1f} %) {flag}")
         if err > tol:
             fails.append(f"{k} error {100 * err:.2f} %")
-    print(f"\nspeed-up vs MoorDyn 2.7.2: {ratio:.0f}x; N=80/N=20 cost: {t80 / t_imp:.2f}x"
+    print(f"\nfirst call in a new process: {t_cold:.1f} s with an empty numba cache (compilation), "
+          f"{t_warm:.1f} s with the cache filled (import + cache load + 1 s case)")
+    print(f"speed-up vs MoorDyn 2.7.2: {ratio:.0f}x; N=80/N=20 cost: {t80 / t_imp:.2f}x"
           + (f"; regime map: {t_map:.1f} s" if t_map is not None else ""))
     if fails:
         print("TARGETS MISSED: " + "; ".join(fails))

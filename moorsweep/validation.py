@@ -1,0 +1,434 @@
+"""``moorsweep validate``: every validation case in one table, with its reference and source.
+
+Rows: case, quantity, reference value and source, moorsweep value, error, tolerance, pass.
+Groups (issue 5): statics (exact elastic catenary via MoorPy, analytic truss and spring rig),
+wake oscillator V0-V4 of viv-rom.md section 5.3 on the spring rig, convergence in segments
+and time step (the analogue of Hu 2025 Tables 2-3), and the paper comparison (which is a
+comparison, not a validation: its rows carry no pass/fail).  ``quick`` is the CI subset.
+
+Writes ``validation.parquet``, ``validation.md`` and one figure per group into the output
+directory; returns the table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from moorsweep.metrics import response_metrics
+from moorsweep.model import SystemParams
+from moorsweep.simulate import SolverSettings, simulate
+from moorsweep.statics import compute_statics
+from moorsweep.viv_rig import griffin_peak, rig_params, rig_response
+
+GW = "Govardhan & Williamson 2006 formula (viv-rom.md 5.3 V1)"
+
+
+@dataclass
+class Row:
+    group: str
+    case: str
+    quantity: str
+    reference: float
+    source: str
+    value: float
+    tolerance: str
+    passed: bool | None  # None: comparison only
+    known: str = ""  # a documented model limitation: its failure does not fail the run
+
+    @property
+    def error(self) -> float:
+        if self.reference == 0 or not np.isfinite(self.reference):
+            return float(self.value - self.reference)
+        return float((self.value - self.reference) / abs(self.reference))
+
+
+def _rel(group, case, qty, ref, src, val, tol):
+    ok = bool(np.isfinite(val) and abs(val - ref) <= tol * abs(ref))
+    return Row(group, case, qty, float(ref), src, float(val), f"±{100 * tol:g} %", ok)
+
+
+def _range(group, case, qty, ref, src, val, lo, hi):
+    ok = bool(np.isfinite(val) and lo <= val <= hi)
+    return Row(group, case, qty, float(ref), src, float(val), f"[{lo:.3g}, {hi:.3g}]", ok)
+
+
+# ---- 1. statics -------------------------------------------------------------------------------
+
+
+def statics_rows(quick: bool) -> list[Row]:
+    from moorsweep.integrate import Work
+    from moorsweep.kernels import line_forces
+    from moorsweep.model import pack
+    from moorsweep.statics import initial_guess, solve_equilibrium
+
+    rows = []
+    try:
+        from moorpy.Catenary import catenary
+    except ImportError:  # pragma: no cover
+        catenary = None
+    if catenary is not None:
+        for case, anchor, kw, cb in (("suspended", (-50.0, 0.0), {}, -100.0),
+                                     ("partly on seabed", (-50.0, -20.0), {"seabed_y": -20.0}, 0.0)):
+            base = dict(anchors=np.array([anchor]), current=0.0, hydro_model="none", seabed_y=-100.0, length=60.0,
+                        mass_per_length=60.0, cable_diameter=0.1, axial_stiffness=5e8, slice_fraction=1.0,
+                        net_buoyancy=0.0)
+            base.update(kw)
+            p0 = SystemParams(segments=10, **base)
+            _, _, fbh, fbv, _ = catenary(-anchor[0], -anchor[1], p0.length, p0.axial_stiffness, p0.cable_wet_weight,
+                                         CB=cb)
+            ref = float(np.hypot(fbh, fbv))
+            for N in ((10, 50) if quick else (5, 10, 20, 50, 100)):
+                p = SystemParams(segments=N, **base)
+                s = solve_equilibrium(p, initial_guess(p), lock_body=True)
+                w = Work(1, N)
+                line_forces(pack(p), s.r, s.v, 1e9, w.F, w.M, w.Ks, w.Ds, w.Kn, w.Cn, w.T, False)
+                val = float(np.hypot(*w.F[0, -1]))
+                tol = (1e-3 if case == "suspended" else 3e-3) if N >= 50 else 0.05
+                rows.append(_rel("statics", f"catenary {case}, N = {N}", "fairlead reaction [N]", ref,
+                                 "exact elastic catenary (MoorPy 1.3 catenary)", val, tol))
+    # taut two-line truss (moordyn-moorpy.md section 5 geometry), analytic
+    rho, g, vol, m = 1025.0, 9.81, 0.5, 200.0
+    p = SystemParams(anchors=np.array([[-30.0, -30.0], [30.0, -30.0]]), current=0.0, hydro_model="morison", cd=0.0,
+                     seabed_y=-30.0, length=41.97, segments=20, mass_per_length=0.08, cable_diameter=0.01,
+                     axial_stiffness=2e5, slice_fraction=1.0, body_mass=m, body_diameter=np.sqrt(4 * vol / np.pi),
+                     net_buoyancy=(rho * vol - m) * g)
+    st = compute_statics(p)
+    from scipy.optimize import brentq
+
+    L, EA, B = p.length, p.axial_stiffness, p.net_buoyancy
+    z = brentq(lambda z: 2 * EA * (np.hypot(30, z + 30) / L - 1) * (z + 30) / np.hypot(30, z + 30) - B, -29, 10)
+    ls = np.hypot(30, z + 30)
+    T = EA * (ls / L - 1)
+    K = sum(EA / L * np.outer(e, e) + T / ls * (np.eye(2) - np.outer(e, e))
+            for e in (np.array([sx * 30, z + 30]) / ls for sx in (-1, 1)))
+    M = p.body_mass + p.body_added_mass
+    src = "analytic taut truss (elastic strings)"
+    rows.append(_rel("statics", "two-line truss", "fairlead tension [N]", T, src, float(np.max(st.fairlead_tension_eq)),
+                     1e-3))
+    rows.append(_rel("statics", "two-line truss", "natural period x [s]", 2 * np.pi * np.sqrt(M / K[0, 0]), src,
+                     st.period_nx, 5e-3))
+    rows.append(_rel("statics", "two-line truss", "natural period y [s]", 2 * np.pi * np.sqrt(M / K[1, 1]), src,
+                     st.period_ny, 5e-3))
+    return rows
+
+
+# ---- 3. wake oscillator V0-V4 -------------------------------------------------------------------
+
+
+def vdp_frequency_factor(eps: float) -> float:
+    """omega/Omega of the van der Pol limit cycle: 1 - e^2/16 + 17 e^4/3072 + 35 e^6/884736.
+
+    Lindstedt-Poincare series (e.g. Nayfeh & Mook 1979); its next term is ~1e-5 at eps = 0.8.
+    """
+    return 1.0 - eps**2 / 16.0 + 17.0 * eps**4 / 3072.0 + 35.0 * eps**6 / 884736.0
+
+
+# Documented limitations of the reduced-order model (viv-rom.md sections 5-6): shown as
+# failures in the table, with the reason, but they do not make `moorsweep validate` fail.
+KNOWN_LIMITATIONS = (
+    (lambda r: r.group == "wake V1" and "m* = 2.4, alpha = 0.5 " in r.case and "calibrated" in r.case,
+     "the wake-oscillator Griffin curve falls faster with damping than the G&W formula; one (C_L0, eps) "
+     "set cannot fit both ends (viv-rom.md 6)"),
+    (lambda r: r.group == "wake V1" and "literature" in r.case,
+     "literature coefficients under-predict low-m* amplitudes 2-3x (viv-rom.md 5.1); hence the calibration"),
+    (lambda r: r.group in ("wake V2", "wake V3") and "literature" in r.case,
+     "literature coefficients under-predict low-m* amplitudes 2-3x (viv-rom.md 5.1)"),
+    (lambda r: r.group == "wake V3" and r.quantity.startswith(("peak A*_y", "A*_x")),
+     "the 2-DOF 'super-upper' branch and the in-line amplitude are not reached: only the cross-flow "
+     "oscillator is calibrated (1-DOF data)"),
+    (lambda r: r.group == "wake V2",
+     "the synchronisation range and lower-branch frequency of the calibrated set are not fitted (V1 only)"),
+    (lambda r: r.group == "wake V4" and "DAF none" in r.case,
+     "by design: relative-velocity drag alone amplifies the mean drag too little (viv-rom.md 1.7); "
+     "use hydro.drag_amplification"),
+)
+
+
+def mark_known(rows: list[Row]) -> list[Row]:
+    """Attach the reason of a documented limitation to the rows it covers."""
+    for r in rows:
+        for pred, why in KNOWN_LIMITATIONS:
+            if r.passed is not None and pred(r):
+                r.known = why
+                break
+    return rows
+
+
+def verdict(r: Row) -> str:
+    """pass / FAIL / known limitation (fails, documented) / XPASS (a known limitation passed)."""
+    if r.passed is None:
+        return "-"
+    if r.known:
+        return "XPASS" if r.passed else "known limitation"
+    return "pass" if r.passed else "FAIL"
+
+
+def wake_rows(base: SystemParams, quick: bool, label: str) -> tuple[list[Row], dict]:
+    rows, curves = [], {}
+    # V0: clamped cylinder
+    p = rig_params(base, 1.0, 0.0, 5.0, two_dof=True, clamped=True)
+    r = simulate(p, SolverSettings(duration=400.0 / (p.strouhal * p.current / p.body_diameter) / 20, initial="held"))
+    s = r.series
+    win = s["t"] > 0.5 * s["t"][-1]
+    q0 = 0.5 * p.rho * p.current**2 * p.body_diameter
+    from moorsweep.metrics import dominant_frequency
+
+    rows.append(_rel("wake V0", f"clamped ({label})", "q amplitude [-]", 2.0, "van der Pol limit cycle (viv-rom V0)",
+                     0.5 * np.ptp(s["q"][win]), 0.01))
+    rows.append(_rel("wake V0", f"clamped ({label})", "lift amplitude / (1/2 rho U^2 D C_L0)", 1.0, "viv-rom V0",
+                     0.5 * np.ptp(s["fhyd_y"][win]) / (q0 * p.cl0), 0.01))
+    f_vdp = p.strouhal * p.current / p.body_diameter * vdp_frequency_factor(p.eps_y)
+    rows.append(_rel("wake V0", f"clamped ({label})", "lift frequency [Hz]", f_vdp,
+                     "St U/D x van der Pol frequency series (Lindstedt-Poincare)",
+                     dominant_frequency(s["t"][win], s["fhyd_y"][win]), 2e-3))
+    rows.append(_rel("wake V0", f"clamped ({label})", "mean drag / (1/2 rho U^2 D C_D0)", 1.0, "viv-rom V0",
+                     s["fhyd_x"][win].mean() / (q0 * p.cd), 5e-3))
+    # V1: Griffin plot (1-DOF, m* = 2.4)
+    alphas = (0.01, 0.1, 0.5) if quick else (0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
+    ustars = (4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0) if quick else (3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0, 14.0)
+    for ms_ in (2.4,) if quick else (2.4, 0.9):
+        pk = []
+        for a in alphas:
+            zeta = a / (ms_ + base.body_ca)
+            amps = [rig_response(rig_params(base, ms_, zeta, u))["A_y"] for u in ustars]
+            pk.append(max(amps))
+            rows.append(_rel("wake V1", f"1-DOF m* = {ms_}, alpha = {a} ({label})", "peak A*_y [-]", griffin_peak(a), GW,
+                             max(amps), 0.20))
+        curves[f"griffin m*={ms_}"] = (alphas, pk)
+    # V2: mass-ratio trend (1-DOF, zeta = 0): end of synchronisation and lower-branch frequency
+    if not quick:
+        targets = {2.4: (12.5, 1.35), 0.9: (21.3, 2.30)}
+        for ms_, (uend, fl) in targets.items():
+            us = np.arange(4.0, 26.0, 1.0)
+            res = [rig_response(rig_params(base, ms_, 0.0, u)) for u in us]
+            amps = np.array([r["A_y"] for r in res])
+            big = amps > 0.25 * amps.max()
+            last = int(np.nonzero(big)[0].max())
+            u_end = float(us[last]) if last < len(us) - 1 else np.inf
+            rows.append(_rel("wake V2", f"1-DOF m* = {ms_}, zeta = 0 ({label})", "end of synchronisation U* "
+                             "(A* > 1/4 of peak)", uend, "Govardhan & Williamson 2000/2002 (viv-rom V2)", u_end, 0.20))
+            rows.append(_rel("wake V2", f"1-DOF m* = {ms_}, zeta = 0 ({label})", "f/f_n at the last synchronised U*",
+                             fl, "Williamson & Govardhan 2004 (viv-rom V2)", res[last]["f_ratio"], 0.10))
+            curves[f"trend m*={ms_}"] = (us, amps)
+    # V3: 2-DOF low mass, f_nx = f_ny, zeta = 0
+    ustars3 = (5.0, 6.0, 7.0, 8.0, 10.0) if quick else (4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0)
+    res3 = [rig_response(rig_params(base, 2.6, 0.0, u, two_dof=True)) for u in ustars3]
+    j = int(np.argmax([r["A_y"] for r in res3]))
+    rows.append(_rel("wake V3", f"2-DOF m* = 2.6 ({label})", "peak A*_y [-]", 1.5,
+                     "Jauvtis & Williamson 2004 (viv-rom V3)", res3[j]["A_y"], 0.25 / 1.5))
+    rows.append(_rel("wake V3", f"2-DOF m* = 2.6 ({label})", "f_x / f_y at the peak", 2.0,
+                     "Jauvtis & Williamson 2004 (viv-rom V3)", res3[j]["fx_fy"], 0.05 / 2.0))
+    rows.append(_range("wake V3", f"2-DOF m* = 2.6 ({label})", "A*_x at the peak", 0.25,
+                       "Jauvtis & Williamson 2004, order 0.1-0.4 (viv-rom V3)", res3[j]["A_x"], 0.1, 0.4))
+    curves["2dof m*=2.6"] = (ustars3, [r["A_y"] for r in res3])
+    # V4: mean drag amplification at the V3 peak, with and without the DAF option
+    for daf in ("none", "blevins"):
+        b = replace(base, drag_amplification=daf)
+        r4 = rig_response(rig_params(b, 2.6, 0.0, ustars3[j], two_dof=True))
+        a = r4["A_y"]
+        lo = 1 + 1.043 * (2 * a / np.sqrt(2)) ** 0.65  # Vandiver with A_rms = A/sqrt(2)
+        hi = 1 + 2.1 * a  # Blevins
+        rows.append(_range("wake V4", f"2-DOF m* = 2.6, DAF {daf} ({label})", f"C_D,mean / C_D0 at A* = {a:.2f}",
+                           0.5 * (lo + hi), "between Vandiver and Blevins +-15 % (viv-rom V4)", r4["cd_mean"] / b.cd,
+                           0.85 * lo, 1.15 * hi))
+    return rows, curves
+
+
+# ---- 4. convergence ------------------------------------------------------------------------------
+
+
+def convergence_rows(paper: SystemParams, settings: SolverSettings, window, quick: bool) -> tuple[list[Row], dict]:
+    rows, data = [], {}
+    segs = (10, 20, 40) if quick else (10, 20, 40, 80)
+    dts = (0.1, 0.05, 0.025) if quick else (0.1, 0.05, 0.025, 0.0125)
+
+    def run(p, s):
+        r = simulate(p, s).series
+        m = response_metrics(r["t"], r["x"], r["y"], r["fcable_x"], r["fcable_y"], r["tension_max"],
+                             r["fairlead_slack"], window=window)
+        return 1.0 / m["period_y_s"], m["amp_y_m"]
+
+    for name, values, make in (("segments", segs, lambda v: (replace(paper, segments=v), settings)),
+                               ("dt [s]", dts, lambda v: (paper, replace(settings, dt=v)))):
+        out = [run(*make(v)) for v in values]
+        data[name] = (values, out)
+        for k in range(1, len(values)):
+            for qi, qty in enumerate(("f_y", "amp_y")):
+                prev, cur = out[k - 1][qi], out[k][qi]
+                change = abs(cur - prev) / abs(cur)
+                default = (name == "segments" and values[k - 1] == paper.segments) or \
+                          (name == "dt [s]" and np.isclose(values[k - 1], 0.05))
+                rows.append(Row("convergence", f"paper case, {name} {values[k - 1]} -> {values[k]}",
+                                f"relative change of {qty}", 0.0, "Hu 2025 Tables 2-3 analogue; default must be < 2 %",
+                                float(change), "< 2 % at the default" if default else "-",
+                                bool(change < 0.02) if default else None))
+    return rows, data
+
+
+# ---- paper comparison ------------------------------------------------------------------------------
+
+
+PAPER = {"amp_y_v0809": 1.112, "amp_y_L14": 1.431, "fcable_y": 49.0, "cycle_s": 100.0}
+
+
+def paper_rows(root: Path) -> tuple[list[Row], dict]:
+    """Run configs/velocity.yaml and configs/length.yaml and compare with Hu 2025."""
+    from moorsweep.sweep import load_plan
+
+    rows, series = [], {}
+    src = "Hu 2025 (URANS CFD); comparison, not validation"
+    for sweep in ("velocity", "length"):
+        plan = load_plan(root / "configs" / f"{sweep}.yaml")
+        res = []
+        for job in plan.jobs:
+            case = job.case
+            p, s = case.to_params(), case.to_settings()
+            r = simulate(p, s)
+            ser = r.series
+            m = response_metrics(ser["t"], ser["x"], ser["y"], ser["fcable_x"], ser["fcable_y"], ser["tension_max"],
+                                 ser["fairlead_slack"], window=case.analysis.window, y_release=p.release[1])
+            res.append((job.coords, m, ser))
+        series[sweep] = res
+        key = "current.velocity" if sweep == "velocity" else "cable.length"
+        for coords, m, ser in res:
+            v = coords[key]
+            lab = f"{sweep}: {key} = {v}"
+            if (sweep == "velocity" and np.isclose(v, 0.0809)) or (sweep == "length" and np.isclose(v, 14.0)):
+                ref = PAPER["amp_y_v0809"] if sweep == "velocity" else PAPER["amp_y_L14"]
+                for q in ("amp_y_m", "amp_y_rms_m", "y_dev_max_m"):
+                    rows.append(Row("paper", lab, f"Y amplitude as {q}", ref, src, m[q], "-", None))
+                rows.append(Row("paper", lab, "f_y / f_x (paper: 2)", 2.0, src, m["freq_ratio_y_x"], "-", None))
+                rows.append(Row("paper", lab, "figure-8 cycle = 1/f_x [s] (paper ~100)", PAPER["cycle_s"], src,
+                                m["period_x_s"], "-", None))
+            rows.append(Row("paper", lab, "-Fcable_y mean [N] (paper ~49)", PAPER["fcable_y"], src,
+                            -m["fcable_y_mean_n"], "-", None))
+            rows.append(Row("paper", lab, f"trajectory class: {m['trajectory']}", np.nan, src, np.nan, "-", None))
+        amps = [m["amp_y_m"] for _, m, _ in res]
+        if sweep == "velocity":
+            mono = float(np.all(np.diff(amps) > 0))
+            rows.append(Row("paper", "velocity sweep", "amp_y increases with v (1 = yes)", 1.0, src, mono, "-", None))
+        else:
+            rows.append(Row("paper", "length sweep", "amp_y largest at L = 14 m (1 = yes)", 1.0, src,
+                            float(int(np.argmax(amps)) == 1), "-", None))
+    return rows, series
+
+
+# ---- driver ---------------------------------------------------------------------------------------
+
+
+def run_validation(out: Path, quick: bool = False, root: Path | None = None):
+    """Run the cases, write the table and figures; returns a pandas DataFrame."""
+    import pandas as pd
+
+    from moorsweep.config import Case, load_case
+
+    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[Row] = statics_rows(quick)
+    calibrated = Case().to_params()
+    lit = Case.model_validate({"hydro": {"coefficients": "literature"}}).to_params()
+    rig = dict(anchors=np.zeros((0, 2)))
+    w_rows, curves = wake_rows(replace(calibrated, **rig), quick, "calibrated")
+    rows += w_rows
+    if not quick:
+        w_lit, curves_lit = wake_rows(replace(lit, **rig), quick, "literature")
+        rows += w_lit
+    else:
+        curves_lit = {}
+    paper_case = load_case(root / "configs" / "paper.yaml")
+    c_rows, conv = convergence_rows(paper_case.to_params(), paper_case.to_settings(), paper_case.analysis.window, quick)
+    rows += c_rows
+    series = {}
+    if not quick:
+        p_rows, series = paper_rows(root)
+        rows += p_rows
+    mark_known(rows)
+    df = pd.DataFrame([{**r.__dict__, "error": r.error, "result": verdict(r)} for r in rows])
+    df.to_parquet(out / "validation.parquet", index=False)
+    _figures(out, curves, curves_lit, conv, series)
+    _markdown(out, df, quick)
+    return df
+
+
+def _figures(out: Path, curves, curves_lit, conv, series) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4))
+    ax1, ax2 = fig.subplots(1, 2)
+    a_grid = np.linspace(0.005, 0.6, 100)
+    ax1.semilogx(a_grid, griffin_peak(a_grid), "k-", label="Govardhan & Williamson 2006")
+    for name, (x, y) in curves.items():
+        if name.startswith("griffin"):
+            ax1.semilogx(x, y, "o-", label=f"moorsweep calibrated, {name.split()[1]}")
+    for name, (x, y) in curves_lit.items():
+        if name.startswith("griffin"):
+            ax1.semilogx(x, y, "s--", label=f"moorsweep literature, {name.split()[1]}")
+    ax1.set_xlabel("mass-damping alpha = (m* + C_A) zeta [-]")
+    ax1.set_ylabel("peak A*_y [-]")
+    ax1.set_title("V1 modified Griffin plot (1-DOF)")
+    ax1.legend(fontsize=7)
+    for name, (x, y) in {**curves, **{k + " (lit.)": v for k, v in curves_lit.items()}}.items():
+        if not name.startswith("griffin"):
+            ax2.plot(x, y, "o-", label=name)
+    ax2.set_xlabel("U* = U / (f_n D) [-]")
+    ax2.set_ylabel("A*_y [-]")
+    ax2.set_title("V2/V3 response curves")
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "wake_oscillator.png", dpi=110)
+    fig = Figure(figsize=(10, 3.5))
+    axs = fig.subplots(1, 2)
+    for ax, (name, (vals, res)) in zip(axs, conv.items()):
+        ax.plot(vals, [r[1] for r in res], "o-", label="amp_y [m]")
+        ax2b = ax.twinx()
+        ax2b.plot(vals, [r[0] for r in res], "s--", color="C1", label="f_y [Hz]")
+        ax.set_xscale("log")
+        ax.set_xlabel(name)
+        ax.set_ylabel("amp_y [m]")
+        ax2b.set_ylabel("f_y [Hz]")
+        ax.set_title(f"convergence in {name}")
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png", dpi=110)
+    if series:
+        fig = Figure(figsize=(10, 6))
+        axs = fig.subplots(2, 2)
+        for col, sweep in enumerate(("velocity", "length")):
+            for coords, m, ser in series[sweep]:
+                lab = ", ".join(f"{k} = {v}" for k, v in coords.items())
+                axs[0, col].plot(ser["t"], ser["y"], label=lab, lw=0.8)
+                w = ser["t"] >= 500
+                axs[1, col].plot(ser["x"][w], ser["y"][w], label=f"{lab} ({m['trajectory']})", lw=0.8)
+            axs[0, col].set_xlabel("t [s]")
+            axs[0, col].set_ylabel("y [m]")
+            axs[0, col].set_title(f"{sweep} sweep (configs/{sweep}.yaml)")
+            axs[1, col].set_xlabel("x [m]")
+            axs[1, col].set_ylabel("y [m]")
+            axs[0, col].legend(fontsize=7)
+            axs[1, col].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "paper_comparison.png", dpi=110)
+
+
+def _fmt(v) -> str:
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    return f"{v:.4g}"
+
+
+def _markdown(out: Path, df, quick: bool) -> None:
+    lines = ["# moorsweep validation", "",
+             f"Generated by `moorsweep validate{' --quick' if quick else ''}`; do not edit by hand.", "",
+             "Figures: `wake_oscillator.png`, `convergence.png`" + ("" if quick else ", `paper_comparison.png`") + ".",
+             "", "| group | case | quantity | reference | source | moorsweep | error | tolerance | result |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in df.itertuples():
+        res = {"FAIL": "**FAIL**", "known limitation": f"known limitation: {r.known}"}.get(r.result, r.result)
+        err = "-" if not np.isfinite(r.error) or r.group == "paper" and not np.isfinite(r.reference) else \
+            (f"{100 * r.error:+.2f} %" if r.reference != 0 else _fmt(r.error))
+        lines.append(f"| {r.group} | {r.case} | {r.quantity} | {_fmt(r.reference)} | {r.source} | {_fmt(r.value)} | "
+                     f"{err} | {r.tolerance} | {res} |")
+    (out / "validation.md").write_text("\n".join(lines) + "\n")
