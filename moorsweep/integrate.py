@@ -348,8 +348,11 @@ def block_thomas(Dg, Up, Lo, B, X):
 
 @njit(cache=_CACHE)
 def galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, lock_body, lock_wake,
-                tol, max_iter, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb):
+                tol, max_iter, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb, Apres):
     """One generalised-alpha step from t to t + dt, in place on (r, v, a, R, V, A, wk, wa).
+
+    With ``lock_body`` the AUV's acceleration at t + dt is prescribed as ``Apres`` (zero for a
+    held body; a forced motion otherwise) instead of solved for.
 
     On failure (no convergence) the state is left unchanged and False is returned.
     ``tol`` [m]: converged when the last Newton correction moves every position by less.
@@ -374,8 +377,8 @@ def galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, lock_bo
     An = A0.copy()
     wan = wa0.copy()
     if lock_body:
-        An[0] = 0.0
-        An[1] = 0.0
+        An[0] = Apres[0]
+        An[1] = Apres[1]
     if lock_wake:
         wan[0] = 0.0
         wan[1] = 0.0
@@ -564,6 +567,7 @@ def run_implicit(P, r, v, a, R, V, A, wk, wa, t0, dt, nsteps, out_every, snap_ev
     k_out = 0
     k_snap = 0
     n_sub = 0
+    A0 = np.zeros(2)
     for step in range(nsteps + 1):
         if step % out_every == 0:
             emax = record(P, r, v, R, V, wk, t, k_out, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw,
@@ -579,7 +583,7 @@ def run_implicit(P, r, v, a, R, V, A, wk, wa, t0, dt, nsteps, out_every, snap_ev
         if step == nsteps:
             break
         ok = galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, False,
-                         lock_wake, tol, max_iter, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb)
+                         lock_wake, tol, max_iter, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb, A0)
         if not ok:
             n_sub += 1
             nsub = 2
@@ -593,7 +597,7 @@ def run_implicit(P, r, v, a, R, V, A, wk, wa, t0, dt, nsteps, out_every, snap_ev
                 for j in range(nsub):
                     if not galpha_step(P, r, v, a, R, V, A, wk, wa, t + j * h, h, am, af, beta,
                                        gamma, False, lock_wake, tol, max_iter, F, M, Ks, Ds, Kn,
-                                       Cn, T, Fh, dFdV, dFdw, Mb, Fb):
+                                       Cn, T, Fh, dFdV, dFdw, Mb, Fb, A0):
                         ok = False
                         break
                 if not ok:

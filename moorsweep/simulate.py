@@ -151,3 +151,58 @@ def simulate(p: SystemParams, s: SolverSettings) -> SimResult:
         wall_s=time.perf_counter() - t_wall,
         n_substeps=int(n_sub),
     )
+
+
+def simulate_forced(p: SystemParams, s: SolverSettings, motion) -> dict:
+    """Cables driven by a prescribed AUV motion (the body is kinematic; no hydro on it).
+
+    ``motion(t) -> (x, y, vx, vy, ax, ay)`` [m, m/s, m/s^2].  The cables start in static
+    equilibrium with the fairlead at ``motion(0)``.  Each step prescribes the body's (pseudo-)
+    acceleration that puts it exactly at ``motion(t + dt)`` through the Newmark relations, so the
+    position is exact and the velocity follows to O(dt).  Returns
+    arrays over output times: ``t``, ``x``, ``y``, ``fline_x``, ``fline_y`` (total line force on
+    the fairlead, slice fraction NOT applied) [N] and ``tension_fairlead`` (n_out, n_lines) [N].
+    """
+    from moorsweep.integrate import galpha_step
+    from moorsweep.statics import initial_guess, solve_equilibrium
+
+    P = pack(p)
+    nl, N = p.n_lines, p.segments
+    w = Work(nl, N)
+    x0, y0, vx0, vy0, ax0, ay0 = motion(0.0)
+    st = solve_equilibrium(p, initial_guess(p, body=(x0, y0)), lock_body=True, P=P, work=w, t_eval=0.0)
+    r, v, R, V, wk = st.r, st.v, st.R, st.V, np.zeros(4)
+    V[:] = (vx0, vy0)
+    for li in range(nl):
+        v[li, N] = V
+    a = np.zeros_like(r)
+    A = np.array([ax0, ay0], float)
+    wa = np.zeros(2)
+    am, af, beta, gamma = alpha_parameters(s.rho_inf)
+    dt = choose_dt(p, s)
+    nsteps = int(round(s.duration / dt))
+    every = max(1, int(round(s.output_dt / dt)))
+    rows, tens = [], []
+    from moorsweep.kernels import line_forces
+
+    for k in range(nsteps + 1):
+        t = k * dt
+        if k % every == 0:
+            for li in range(nl):
+                r[li, N] = R
+                v[li, N] = V
+            line_forces(P, r, v, t, w.F, w.M, w.Ks, w.Ds, w.Kn, w.Cn, w.T, False)
+            f = w.F[:, N, :].sum(axis=0)
+            rows.append((t, R[0], R[1], f[0], f[1]))
+            tens.append(w.T[:, N - 1].copy())
+        if k == nsteps:
+            break
+        m = motion(t + dt)
+        target = np.array([m[0], m[1]], float)
+        apres = (target - R - dt * V - dt * dt * (0.5 - beta) * A) / (dt * dt * beta)
+        if not galpha_step(P, r, v, a, R, V, A, wk, wa, t, dt, am, af, beta, gamma, True, True, s.newton_tol,
+                           s.max_newton, *w.args(), apres):
+            raise SolverError(STATUS_REASON[3], t)
+    arr = np.array(rows)
+    return {"t": arr[:, 0], "x": arr[:, 1], "y": arr[:, 2], "fline_x": arr[:, 3], "fline_y": arr[:, 4],
+            "tension_fairlead": np.array(tens)}

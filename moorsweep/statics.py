@@ -109,7 +109,7 @@ def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, wo
         r_old = s.r.copy()
         R_old = s.R.copy()
         ok = galpha_step(P, s.r, s.v, a, s.R, s.V, A, s.wk, wa, t_eval, h, 0.0, 0.0, 1.0, 1.0,
-                         lock_body, True, 1e-12, 30, *work.args())
+                         lock_body, True, 1e-12, 30, *work.args(), np.zeros(2))
         if not ok:
             h *= 0.25
             if h < 1e-6:

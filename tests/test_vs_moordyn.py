@@ -26,7 +26,8 @@ g (rho V - m), CdA = cd D span, Ca = body_ca.
    MoorDyn time-averaged after its stationary IC, a 10 s current ramp and 60 s / 100 s of
    settling (taut truss and a sagging suspended catenary mooring).
 
-moorsweep has no forced-motion mode, so there is no forced-motion comparison.  Tolerances are
+3. Forced surge of the fairlead (moorsweep ``simulate_forced`` against a MoorDyn coupled point):
+   line force on the body and fairlead tensions through slack-snap cycles.  Tolerances are
 explained where they are set, with the measured values (2-CPU dev VM).  Wall time about 4 s in
 all with a warm numba cache (MoorDyn about 3 s of it), about 22 s when the kernels recompile.
 """
@@ -259,3 +260,36 @@ def test_steady_state_in_current_matches_moordyn(case, moordyn_steady):
         assert np.mean(res.series["y"]) == pytest.approx(y_md, abs=POS_TOL), integrator
         np.testing.assert_allclose(np.mean(res.fairlead_tension, axis=0), t_md, rtol=TENSION_RTOL,
                                    err_msg=integrator)
+
+
+def test_forced_surge_line_force_matches_moordyn():
+    """Forced surge x = A sin(2 pi t / T) of the fairlead (moordyn-moorpy.md section 5, case C):
+    the line force on the body and the fairlead tensions against MoorDyn's coupled point.
+
+    A = 1 m at T = 10 s on the taut truss slackens the lee line and more than doubles the
+    windward tension (snap loading).  MoorDyn moves the coupled point linearly within each
+    coupling step (dt_out = 0.05 s) while moorsweep follows the sine exactly at its own step
+    (0.005 s): the position difference is up to A w^2 dt^2 / 8 = 1.2e-4 m, i.e. ~0.05 % of the
+    tension range through the 2e5 N / 42 m stiffness; the tolerance on the RMS difference is
+    0.5 % of the range (10x) and on the peak tension 0.2 %.  Measured: RMS 1.5e-4 (x) and
+    6.4e-4 (y) of the range; peak tension 5571.76 N vs 5573.31 N (-0.028 %); both lee minima 0 N.
+    """
+    y0 = -20.0
+    p, md = _pair(**TRUSS, EA=2e5, release=(0.0, y0))
+    p = dataclasses.replace(p, hydro_model="none", net_buoyancy=0.0)
+    w = 2 * np.pi / 10.0
+
+    def motion(t):
+        return (np.sin(w * t), y0, w * np.cos(w * t), 0.0, -w * w * np.sin(w * t), 0.0)
+
+    ours = msim.simulate_forced(p, SolverSettings(duration=20.0, dt=0.005, output_dt=DT_OUT), motion)
+    ref = run_moordyn(MDCase(**md, duration=20.0, dt_out=DT_OUT, forced_motion=lambda t: motion(t)[:2]))
+    n = min(len(ours["t"]), len(ref["t"]))
+    assert np.allclose(ours["t"][:n], ref["t"][:n], atol=1e-9)
+    for key in ("fline_x", "fline_y"):
+        rng = np.ptp(ref[key][:n])
+        assert _rel_rms(ours[key][1:n], ref[key][1:n]) * np.ptp(ref[key][1:n]) / rng < 5e-3, key
+    t_ours = ours["tension_fairlead"][1:n]
+    t_ref = ref["tension_fairlead"][1:n]
+    assert t_ours.max() == pytest.approx(t_ref.max(), rel=2e-3)
+    assert t_ours.min() == pytest.approx(t_ref.min(), abs=0.002 * t_ref.max())
