@@ -55,7 +55,7 @@ def metrics(res, window):
 
 def moordyn_rate(case, stretch: float) -> tuple[float, float]:
     """MoorDyn wall seconds per simulated second on the paper's lines and full AUV as a point."""
-    from tests.reference.moordyn_ref import MDCase, run_moordyn
+    from moorsweep.refs.moordyn_ref import MDCase, run_moordyn
 
     p = case.to_params()
     g, rho = p.g, p.rho

@@ -115,6 +115,54 @@ def statics_rows(quick: bool) -> list[Row]:
     return rows
 
 
+# ---- 2. cable dynamics against MoorDyn ------------------------------------------------------------
+
+
+def moordyn_rows(quick: bool) -> list[Row]:
+    """Release and forced-surge cases against MoorDyn 2.7.2 (tests/test_vs_moordyn.py has more)."""
+    try:
+        import moordyn  # noqa: F401
+    except ImportError:  # pragma: no cover
+        return [Row("dynamics", "MoorDyn not installed (pip install 'moorsweep[test]')", "-", np.nan, "-", np.nan,
+                    "-", None)]
+    from moorsweep.refs.moordyn_ref import TRUSS_CASE, MDCase, paired, run_moordyn
+    from moorsweep.simulate import simulate_forced
+
+    rows = []
+    src = "MoorDyn 2.7.2 (RK2, CFL 0.1), same lines and body"
+
+    def rel_rms(a, ref):
+        return float(np.sqrt(np.mean((a - ref) ** 2)) / np.ptp(ref))
+
+    if not quick:  # release of the taut truss 0.32 m off equilibrium, still water, 20 s
+        p, md = paired(**TRUSS_CASE, EA=2e5, release=(0.3, -19.9))
+        ref = run_moordyn(MDCase(**md, ic="none", duration=20.0, dt_out=0.05))
+        r = simulate(p, SolverSettings(duration=20.0, dt=0.01, output_dt=0.05, initial="held")).series
+        n = min(len(r["t"]), len(ref["t"]))
+        for k in ("x", "y"):
+            rows.append(Row("dynamics", "truss release, implicit dt 0.01 s", f"RMS({k}) / range", 0.0, src,
+                            rel_rms(r[k][:n], ref[k][:n]), "< 6.8e-4 ((omega_n dt)^2)",
+                            rel_rms(r[k][:n], ref[k][:n]) < 6.8e-4))
+    y0 = -20.0
+    p, md = paired(**TRUSS_CASE, EA=2e5, release=(0.0, y0))
+    p = replace(p, hydro_model="none", net_buoyancy=0.0)
+    w = 2 * np.pi / 10.0
+
+    def motion(t):
+        return (np.sin(w * t), y0, w * np.cos(w * t), 0.0, -w * w * np.sin(w * t), 0.0)
+
+    ours = simulate_forced(p, SolverSettings(duration=20.0, dt=0.005, output_dt=0.05), motion)
+    ref = run_moordyn(MDCase(**md, duration=20.0, dt_out=0.05, forced_motion=lambda t: motion(t)[:2]))
+    n = min(len(ours["t"]), len(ref["t"]))
+    for k in ("fline_x", "fline_y"):
+        e = rel_rms(ours[k][1:n], ref[k][1:n])
+        rows.append(Row("dynamics", "forced surge 1 m / 10 s (slack-snap)", f"RMS({k}) / range", 0.0, src, e,
+                        "< 5e-3", e < 5e-3))
+    rows.append(_rel("dynamics", "forced surge 1 m / 10 s (slack-snap)", "peak fairlead tension [N]",
+                     float(ref["tension_fairlead"][1:n].max()), src, float(ours["tension_fairlead"][1:n].max()), 2e-3))
+    return rows
+
+
 # ---- 3. wake oscillator V0-V4 -------------------------------------------------------------------
 
 
@@ -328,7 +376,7 @@ def run_validation(out: Path, quick: bool = False, root: Path | None = None):
     root = Path(__file__).resolve().parent.parent if root is None else Path(root)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows: list[Row] = statics_rows(quick)
+    rows: list[Row] = statics_rows(quick) + moordyn_rows(quick)
     calibrated = Case().to_params()
     lit = Case.model_validate({"hydro": {"coefficients": "literature"}}).to_params()
     rig = dict(anchors=np.zeros((0, 2)))

@@ -46,33 +46,18 @@ import moorsweep.simulate as msim  # noqa: E402
 from moorsweep.model import SystemParams  # noqa: E402
 from moorsweep.simulate import SolverSettings, simulate  # noqa: E402
 from moorsweep.statics import compute_statics  # noqa: E402
-from tests.reference.moordyn_ref import MDCase, run_moordyn  # noqa: E402
+from moorsweep.refs.moordyn_ref import TRUSS_CASE, MDCase, paired, run_moordyn  # noqa: E402
 
 RHO, G = 1025.0, 9.81
 DT_OUT = 0.05  # [s] output interval of both codes
 
 
-def _pair(*, anchors, seabed_y, length, w, d, EA, m, V, cda, ca, release, current=0.0, ramp=0.0):
-    """The same system as moorsweep SystemParams and MoorDyn-harness MDCase keywords."""
-    D = math.sqrt(4.0 * V / math.pi)  # span 1 m: pi D^2/4 * span = V
-    p = SystemParams(
-        anchors=np.array(anchors, float), release=tuple(release), rho=RHO, g=G, current=current,
-        current_ramp=ramp, seabed_y=seabed_y, length=length, segments=20, mass_per_length=w,
-        cable_diameter=d, axial_stiffness=EA, damping_ratio=1.0, body_mass=m, body_diameter=D,
-        body_span=1.0, body_ca=ca, slice_fraction=1.0, net_buoyancy=G * (RHO * V - m),
-        hydro_model="morison", cd=cda / D)
-    md = dict(
-        anchors=[tuple(a) for a in anchors], seabed_y=seabed_y, length=length, segments=20,
-        mass_per_length=w, diameter=d, EA=EA, damping_ratio=1.0, body_mass=m, body_volume=V,
-        body_cda=cda, body_ca=ca, body_start=tuple(release), current=current, current_ramp=ramp,
-        rho=RHO, g=G)
-    return p, md
+_pair = paired  # the same system for both codes (moorsweep.refs.moordyn_ref.paired)
 
 
 # the two-line taut truss of the reference doc (moordyn-moorpy.md section 5): ropes d = 0.01 m,
 # w = 0.08 kg/m, L = 41.97 m; body m = 200 kg, V = 0.5 m^3, CdA = 0.5 m^2, Ca = 1
-TRUSS = dict(anchors=[(-30.0, -50.0), (30.0, -50.0)], seabed_y=-50.0, length=41.97, w=0.08, d=0.01,
-             m=200.0, V=0.5, cda=0.5, ca=1.0)
+TRUSS = TRUSS_CASE
 # suspended catenary mooring (anchors 30 m above the seabed, no seabed contact): ropes d = 0.02 m,
 # w = 1 kg/m (wet 6.65 N/m), L = 38 m, EA = 1e5 N; body m = 150 kg, V = 0.2 m^3 (540 N net lift)
 CATENARY = dict(anchors=[(-25.0, -30.0), (25.0, -30.0)], seabed_y=-60.0, length=38.0, w=1.0, d=0.02,

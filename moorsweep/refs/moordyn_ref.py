@@ -600,3 +600,33 @@ def _session(case, sys_, out, surface_y, dt_out, nt, n_settle, record_nodes, wal
     if not np.all(np.isfinite(out["x"])) or not np.all(np.isfinite(out["y"])):
         raise MoorDynRunError("non-finite body position")
     return wall_init
+
+
+def paired(*, anchors, seabed_y, length, w, d, EA, m, V, cda, ca, release, current=0.0, ramp=0.0, rho=1025.0, g=9.81):
+    """The same system as moorsweep ``SystemParams`` and MDCase keywords (a dict).
+
+    moorsweep's slice is the whole body (slice_fraction 1) with hydro ``morison``; the MoorDyn
+    free point has mass m, volume V, CdA and Ca; D = sqrt(4 V / pi) (span 1 m) so the added
+    masses agree and net_buoyancy = g (rho V - m).
+    """
+    from moorsweep.model import SystemParams
+
+    D = math.sqrt(4.0 * V / math.pi)  # span 1 m: pi D^2/4 * span = V
+    p = SystemParams(
+        anchors=np.array(anchors, float), release=tuple(release), rho=rho, g=g, current=current,
+        current_ramp=ramp, seabed_y=seabed_y, length=length, segments=20, mass_per_length=w,
+        cable_diameter=d, axial_stiffness=EA, damping_ratio=1.0, body_mass=m, body_diameter=D,
+        body_span=1.0, body_ca=ca, slice_fraction=1.0, net_buoyancy=g * (rho * V - m),
+        hydro_model="morison", cd=cda / D)
+    md = dict(
+        anchors=[tuple(a) for a in anchors], seabed_y=seabed_y, length=length, segments=20,
+        mass_per_length=w, diameter=d, EA=EA, damping_ratio=1.0, body_mass=m, body_volume=V,
+        body_cda=cda, body_ca=ca, body_start=tuple(release), current=current, current_ramp=ramp,
+        rho=rho, g=g)
+    return p, md
+
+
+# the two-line taut truss of moordyn-moorpy.md section 5 (EA given per case): ropes d = 0.01 m,
+# w = 0.08 kg/m, L = 41.97 m; body m = 200 kg, V = 0.5 m^3, CdA = 0.5 m^2, Ca = 1; AUV at y = -20
+TRUSS_CASE = dict(anchors=[(-30.0, -50.0), (30.0, -50.0)], seabed_y=-50.0, length=41.97, w=0.08, d=0.01,
+                  m=200.0, V=0.5, cda=0.5, ca=1.0)
