@@ -82,3 +82,26 @@ def test_partial_failure_is_a_row_and_exit_1(tmp_path, monkeypatch):
     assert "forced failure" in res.output
     log = next((out / ".jobs").glob(f"{s['case_id'].iloc[0]}/log.txt"))
     assert "Traceback" in log.read_text()
+
+
+def test_resume_reruns_only_the_job_whose_product_was_deleted(tmp_path):
+    case = _short_case(tmp_path)
+    sweep = tmp_path / "sw.yaml"
+    sweep.write_text(f"name: sw\ncase: {case.name}\nset:\n  solver.duration: 40\nsweep:\n  params:\n"
+                     f"    current.velocity: [0.05, 0.06, 0.07]\n")
+    out = tmp_path / "res"
+    assert runner.invoke(app, ["run", str(sweep), "--out", str(out), "-j", "1"]).exit_code == 0
+    s = pd.read_parquet(out / "sw" / "summary.parquet")
+    jobs = out / ".jobs"
+    stamps = {cid: (jobs / cid / "status.json").stat().st_mtime_ns for cid in s["case_id"]}
+    res = runner.invoke(app, ["run", str(sweep), "--out", str(out), "-j", "1"])
+    assert "0 run, 3 cached" in res.output  # a second run executes nothing
+    victim = s["case_id"].iloc[1]
+    (jobs / victim / "timeseries.parquet").unlink()
+    res = runner.invoke(app, ["run", str(sweep), "--out", str(out), "-j", "1"])
+    assert res.exit_code == 0 and "1 run, 2 cached" in res.output, res.output
+    for cid, st in stamps.items():
+        changed = (jobs / cid / "status.json").stat().st_mtime_ns != st
+        assert changed == (cid == victim), cid
+    s2 = pd.read_parquet(out / "sw" / "summary.parquet")
+    pd.testing.assert_frame_equal(s.drop(columns="wall_s"), s2.drop(columns="wall_s"))
