@@ -60,6 +60,20 @@ class Work:
 
 
 @njit(cache=_CACHE)
+def _forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw):
+    """Put every fairlead node on the AUV, then cable and AUV hydrodynamic forces; max strain."""
+    N = r.shape[1] - 1
+    for li in range(r.shape[0]):
+        r[li, N, 0] = R[0]
+        r[li, N, 1] = R[1]
+        v[li, N, 0] = V[0]
+        v[li, N, 1] = V[1]
+    emax = line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
+    body_hydro(P, V, wk, t, Fh, dFdV, dFdw)
+    return emax
+
+
+@njit(cache=_CACHE)
 def accelerations(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb, Fb,
                   ar, aR, aw, lock_body, lock_wake):
     """Accelerations of every node, the AUV and the wake variables at one state.
@@ -70,13 +84,7 @@ def accelerations(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw,
     """
     nl = r.shape[0]
     N = r.shape[1] - 1
-    for li in range(nl):
-        r[li, N, 0] = R[0]
-        r[li, N, 1] = R[1]
-        v[li, N, 0] = V[0]
-        v[li, N, 1] = V[1]
-    emax = line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
-    body_hydro(P, V, wk, t, Fh, dFdV, dFdw)
+    emax = _forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw)
     body_totals(P, F, M, Fh, Mb, Fb, R, V)
     if lock_body:
         aR[0] = 0.0
@@ -113,13 +121,7 @@ def record(P, r, v, R, V, wk, t, k, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb,
     """
     nl = r.shape[0]
     N = r.shape[1] - 1
-    for li in range(nl):
-        r[li, N, 0] = R[0]
-        r[li, N, 1] = R[1]
-        v[li, N, 0] = V[0]
-        v[li, N, 1] = V[1]
-    emax = line_forces(P, r, v, t, F, M, Ks, Ds, Kn, Cn, T, False)
-    body_hydro(P, V, wk, t, Fh, dFdV, dFdw)
+    emax = _forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw)
     f = P[I_FRAC]
     fcx = 0.0
     fcy = 0.0
