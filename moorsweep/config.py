@@ -286,6 +286,14 @@ class Case(Strict):
                          list(self.auv.release)))
         if self.solver.output_dt > self.solver.duration:
             errs.append(("solver.output_dt", "is longer than solver.duration", self.solver.output_dt))
+        w0 = self.analysis.window
+        span = (self.solver.duration / 2 if w0 is None
+                else (self.solver.duration if w0[1] is None else w0[1]) - w0[0])
+        if span / self.solver.output_dt < 16:
+            errs.append(("analysis.window" if w0 is not None else "solver.duration",
+                         f"the analysis window ({'the last half of the run' if w0 is None else w0}) holds fewer "
+                         f"than 16 output samples at solver.output_dt = {self.solver.output_dt} s",
+                         list(w0) if w0 is not None else self.solver.duration))
         w = self.analysis.window
         if w is not None:
             t1 = self.solver.duration if w[1] is None else w[1]

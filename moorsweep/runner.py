@@ -14,20 +14,40 @@ Layout under the output root ``DIR`` (default ``results/``)::
 
 A job is complete when its status says ``ok`` and its products exist; reruns skip complete jobs
 and rerun failed or missing ones (``force`` reruns all).  Every file is written to a temporary
-name and renamed into place, so an interrupted run leaves no half-written file.
+name and renamed into place, so an interrupted run leaves no half-written file; a rerun starts
+by removing the job's ``status.json``, so a job is never "ok" with products of two runs.
+
+Backends (docs/cluster.md): ``loky`` (joblib, local processes) or ``dask`` (dask.distributed
+futures on a scheduler, or on a LocalCluster).  Either way the worker writes the job's products
+into ``DIR/.jobs/<id>/``, so for a real cluster DIR must be on a filesystem every worker sees.
+
+Locks (``fcntl.flock``, released by the kernel when the holder dies, so never stale):
+``DIR/<sweep name>/.lock`` is held by the run that writes the sweep (a second run of the same
+sweep into the same DIR stops with :class:`SweepLocked`), ``DIR/.jobs/<id>/.lock`` by the process
+computing the job (two sweeps that share a job compute it once; the second waits and reuses it).
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import platform
+import socket
 import subprocess
+import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Callable, Iterable
+import uuid
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no locks
+    fcntl = None
 
 import numpy as np
 import pandas as pd
@@ -37,10 +57,15 @@ import yaml
 
 from moorsweep import __version__
 from moorsweep.config import Case
+from moorsweep.errors import MoorsweepError
 from moorsweep.metrics import METRIC_KEYS, response_metrics
 from moorsweep.sweep import Job, Plan
 
 JOBS_DIR = ".jobs"
+LOCK_NAME = ".lock"
+BACKENDS = ("loky", "dask")
+DASK_INSTALL = 'pip install "moorsweep[dask]"'
+WORKER_LOST = "worker lost: the process running this job died ({}); rerun to retry"
 # parameter columns every summary row carries (the public key paths), besides the swept ones
 PARAM_COLUMNS = ("current.velocity", "cable.length", "cable.segments", "cable.axial_stiffness",
                  "hydro.model", "solver.duration")
@@ -121,6 +146,128 @@ def _jsonable(obj):
     return obj
 
 
+# ---- errors and locks -----------------------------------------------------------------------
+
+
+class BackendError(MoorsweepError):
+    """The parallel backend cannot be used (package missing, scheduler unreachable): exit 2."""
+
+
+class SweepLocked(MoorsweepError):
+    """Another ``moorsweep run`` holds the lock of this sweep's directory."""
+
+
+def _remove_stale_tmp(directory: Path) -> None:
+    """Remove temporary files left by a killed writer (call only while holding the dir's lock)."""
+    for f in directory.glob(".*.tmp"):
+        f.unlink(missing_ok=True)
+
+
+def _acquire(fd: int, blocking: bool) -> bool:
+    """``flock`` an open file exclusively.  False when another process holds it (non-blocking);
+    where the filesystem has no locks (ENOLCK, EOPNOTSUPP) it goes on unlocked."""
+    if fcntl is None:
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | (0 if blocking else fcntl.LOCK_NB))
+    except BlockingIOError:
+        return False
+    except OSError as exc:
+        if exc.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+            raise
+    return True
+
+
+@contextmanager
+def job_lock(job_dir: Path, blocking: bool = True) -> Iterator[bool]:
+    """Hold ``job_dir/.lock``; yields False (lock not taken) only when non-blocking and busy."""
+    fd = os.open(Path(job_dir) / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        yield _acquire(fd, blocking)
+    finally:
+        os.close(fd)  # releases the lock
+
+
+@contextmanager
+def sweep_lock(out_root: Path, name: str) -> Iterator[None]:
+    """Hold ``DIR/<name>/.lock`` for the whole run; :class:`SweepLocked` when another run has it."""
+    sweep_dir = Path(out_root) / name
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    path = sweep_dir / LOCK_NAME
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        if not _acquire(fd, blocking=False):
+            try:
+                h = json.loads(path.read_text() or "{}")
+                who = f"pid {h.get('pid')} on {h.get('host')}, since {h.get('since')}"
+            except (OSError, ValueError):
+                who = "holder unknown"
+            raise SweepLocked(f"{sweep_dir}: another `moorsweep run` is writing this sweep ({who}); wait for "
+                              f"it to finish, or write to another --out directory")
+        holder = {"pid": os.getpid(), "host": socket.gethostname(), "since": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                  "argv": sys.argv}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(holder).encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+# ---- backends ---------------------------------------------------------------------------------
+
+
+def check_backend(backend: str, scheduler: str | None = None) -> None:
+    """Raise :class:`BackendError` when ``backend`` is unknown or its packages are missing."""
+    if backend not in BACKENDS:
+        raise BackendError(f"--backend: must be one of {', '.join(BACKENDS)} (got {backend!r})")
+    if scheduler and backend != "dask":
+        raise BackendError(f"--scheduler: needs --backend dask (got --backend {backend})")
+    if backend == "dask":
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError as exc:
+            raise BackendError(f"--backend dask: dask.distributed is not installed ({exc}); install it with: "
+                               f"{DASK_INSTALL}") from None
+
+
+@contextmanager
+def dask_client(scheduler: str | None, n_workers: int):
+    """A ``dask.distributed.Client`` on ``scheduler``, or on a LocalCluster of ``n_workers``
+    single-threaded worker processes (closed on exit)."""
+    check_backend("dask")
+    from dask.distributed import Client, LocalCluster
+
+    with ExitStack() as stack:
+        if scheduler:
+            try:
+                client = Client(scheduler)  # timeout: dask config distributed.comm.timeouts.connect
+            except (OSError, TimeoutError, ValueError, TypeError) as exc:
+                msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                raise BackendError(f"--scheduler: cannot connect to {scheduler}: {msg}") from None
+        else:
+            cluster = stack.enter_context(LocalCluster(n_workers=max(1, n_workers), threads_per_worker=1,
+                                                       processes=True, dashboard_address=None))
+            client = Client(cluster)
+        stack.enter_context(client)
+        yield client
+
+
+def _check_shared(client, jobs_dir: Path) -> None:
+    """Every worker must see ``jobs_dir`` (a shared filesystem): probe with a file written here."""
+    jobs_dir.mkdir(parents=True, exist_ok=True)
+    probe = jobs_dir / f".probe-{uuid.uuid4().hex}"
+    probe.write_text("moorsweep")
+    try:
+        seen = client.run(os.path.isfile, str(probe))
+    finally:
+        probe.unlink(missing_ok=True)
+    blind = sorted(w for w, ok in seen.items() if not ok)
+    if blind:
+        raise BackendError(f"--scheduler: the dask worker(s) {', '.join(blind)} cannot see {jobs_dir}; the "
+                           f"results directory must be on a filesystem shared by this machine and every worker "
+                           f"(see docs/cluster.md)")
+
+
 # ---- one job --------------------------------------------------------------------------------
 
 
@@ -137,13 +284,30 @@ def case_value(case_dump: dict, key: str):
     return node
 
 
-def run_job(case_data: dict, case_id: str, job_dir: str, meta: dict) -> dict:
-    """Simulate one case and write its products; returns its summary row. Never raises."""
+def run_job(case_data: dict, case_id: str, job_dir: str, meta: dict, skip_if_complete: bool = False) -> dict:
+    """Simulate one case and write its products into ``job_dir``; returns its summary row.
+
+    Never raises for a failing case (it becomes a ``failed`` row).  Runs under the job's lock:
+    when another process is computing the same job it waits, and with ``skip_if_complete``
+    returns that process's row instead of computing the job again.
+    """
+    job_dir = Path(job_dir)
+    job_dir.mkdir(parents=True, exist_ok=True)
+    with job_lock(job_dir):
+        if skip_if_complete and job_complete(job_dir):
+            row = _read_row(job_dir, case_id)
+            if row.get("status") == "ok":
+                return row
+        _remove_stale_tmp(job_dir)
+        (job_dir / "status.json").unlink(missing_ok=True)  # incomplete until the new status is written
+        (job_dir / "log.txt").unlink(missing_ok=True)  # the log of an earlier failure
+        return _compute_job(case_data, case_id, job_dir, meta)
+
+
+def _compute_job(case_data: dict, case_id: str, job_dir: Path, meta: dict) -> dict:
     from moorsweep.simulate import simulate
 
     t0 = time.perf_counter()
-    job_dir = Path(job_dir)
-    job_dir.mkdir(parents=True, exist_ok=True)
     row: dict = {"case_id": case_id, "status": "failed", "error": ""}
     try:
         case = Case.model_validate(case_data)
@@ -160,7 +324,7 @@ def run_job(case_data: dict, case_id: str, job_dir: str, meta: dict) -> dict:
             "x_eq_m": st.x_eq, "y_eq_m": st.y_eq,
             "period_nx_s": st.period_nx, "period_ny_s": st.period_ny,
             "stiffness_xx_n_m": st.stiffness[0, 0], "stiffness_yy_n_m": st.stiffness[1, 1],
-            "fairlead_tension_eq_n": float(np.max(st.fairlead_tension_eq)),
+            "fairlead_tension_eq_n": float(np.max(st.fairlead_tension_eq)) if p.n_lines else np.nan,
             "mass_ratio": p.mass_ratio,
             "reduced_velocity": p.current / (fny * p.body_diameter) if fny > 0 else np.nan,
             "strouhal_period_s": 2 * np.pi / p.shedding_omega() if p.shedding_omega() > 0 else np.nan,
@@ -187,10 +351,33 @@ def run_job(case_data: dict, case_id: str, job_dir: str, meta: dict) -> dict:
     except Exception as exc:  # a failed case is a recorded failure, not a crash
         row["error"] = f"{type(exc).__name__}: {exc}"
         write_text(job_dir / "log.txt", traceback.format_exc())
+        for f in ("timeseries.parquet", "cables.parquet"):  # no stale products beside a failure
+            (job_dir / f).unlink(missing_ok=True)
     row["wall_s"] = time.perf_counter() - t0
+    _write_status(job_dir, row, meta)
+    return row
+
+
+def _write_status(job_dir: Path, row: dict, meta: dict) -> None:
     write_json(job_dir / "row.json", row)
     write_json(job_dir / "status.json", {"status": row["status"], "error": row["error"], "wall_s": row["wall_s"],
-                                         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"), **meta})
+                                         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                                         "host": socket.gethostname(), "pid": os.getpid(), **meta})
+
+
+def record_failure(job_dir: Path, case_id: str, error: str, meta: dict, detail: str = "") -> dict:
+    """Record a job that could not run to its end (its worker died) as a failed row.
+
+    Written only if no other process holds the job's lock (else that process is computing it and
+    will write its own status); returns the row either way.
+    """
+    row = {"case_id": case_id, "status": "failed", "error": error, "wall_s": np.nan}
+    job_dir = Path(job_dir)
+    job_dir.mkdir(parents=True, exist_ok=True)
+    with job_lock(job_dir, blocking=False) as locked:
+        if locked and not job_complete(job_dir):
+            write_text(job_dir / "log.txt", f"{error}\n{detail}\n")
+            _write_status(job_dir, row, meta)
     return row
 
 
@@ -209,41 +396,133 @@ def job_complete(job_dir: Path) -> bool:
 
 def run_plan(plan: Plan, out_root: Path, n_jobs: int = -1, force: bool = False,
              on_result: Callable[[Job, dict], None] | None = None, backend: str = "loky",
-             scheduler: str | None = None) -> pd.DataFrame:
-    """Run every job not yet complete, then write the sweep's tables; returns the summary."""
-    from joblib import Parallel, delayed, parallel_config
+             scheduler: str | None = None, client=None,
+             on_start: Callable[[int, int], None] | None = None) -> pd.DataFrame:
+    """Run every job not yet complete, then write the sweep's tables; returns the summary.
 
-    out_root = Path(out_root)
+    ``backend``: ``loky`` (joblib processes, ``n_jobs`` of them) or ``dask`` (futures on
+    ``client``, else on a scheduler at ``scheduler``, else on a LocalCluster of ``n_jobs``
+    workers).  The run holds the sweep's lock (:class:`SweepLocked` if another run has it).
+    ``on_start(n_todo, n_unique)`` is called under the lock with the number of plan jobs to run
+    and of distinct jobs among them; ``on_result(job, row)`` after each distinct job.
+    """
+    check_backend(backend, scheduler)
+    out_root = Path(out_root).absolute()  # workers may run elsewhere: hand them absolute paths
+    n_jobs = n_jobs if n_jobs > 0 else (os.cpu_count() or 1)
     meta = provenance()
-    todo = [j for j in plan.jobs if force or not job_complete(out_root / JOBS_DIR / j.case_id)]
-    seen: set[str] = set()
-    unique = [j for j in todo if not (j.case_id in seen or seen.add(j.case_id))]
-    by_id = {j.case_id: j for j in plan.jobs}
-    try:
-        if unique:
-            tasks = (delayed(run_job)(j.case.model_dump(mode="json"), j.case_id,
-                                      str(out_root / JOBS_DIR / j.case_id), meta) for j in unique)
-            n = 1 if len(unique) == 1 else n_jobs
-            with parallel_config(backend=backend, inner_max_num_threads=1):
-                for row in Parallel(n_jobs=n, return_as="generator_unordered")(tasks):
-                    if on_result is not None:
-                        on_result(by_id[row["case_id"]], row)
-    finally:
-        summary = assemble(plan, out_root, meta)
+    with ExitStack() as stack:
+        if backend == "dask" and client is None:
+            client = stack.enter_context(dask_client(scheduler, n_jobs))
+        stack.enter_context(sweep_lock(out_root, plan.name))
+        todo = [j for j in plan.jobs if force or not job_complete(out_root / JOBS_DIR / j.case_id)]
+        seen: set[str] = set()
+        unique = [j for j in todo if not (j.case_id in seen or seen.add(j.case_id))]
+        if on_start is not None:
+            on_start(len(todo), len(unique))
+
+        def emit(job: Job, row: dict) -> None:
+            if on_result is not None:
+                on_result(job, row)
+
+        try:
+            if unique and backend == "dask":
+                _run_dask(client, unique, out_root, meta, force, emit)
+            elif unique:
+                _run_loky(unique, out_root, meta, n_jobs, force, emit)
+        finally:
+            summary = assemble(plan, out_root, meta)
     return summary
 
 
-def _read_row(job_dir: Path, case_id: str) -> dict:
+def _job_args(j: Job, out_root: Path, meta: dict, force: bool) -> tuple:
+    return (j.case.model_dump(mode="json"), j.case_id, str(out_root / JOBS_DIR / j.case_id), meta, not force)
+
+
+def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: bool,
+              emit: Callable[[Job, dict], None]) -> None:
+    """joblib (loky).  A worker process that dies (OOM, segfault) breaks the pool: the jobs not
+    finished get one more round in a fresh pool, then are recorded as failed."""
+    from joblib import Parallel, delayed, parallel_config
+    from joblib.externals.loky.process_executor import BrokenProcessPool
+
+    by_id = {j.case_id: j for j in jobs}
+    remaining, last = list(jobs), None
+    for _round in range(2):
+        done: set[str] = set()
+        try:
+            tasks = (delayed(run_job)(*_job_args(j, out_root, meta, force)) for j in remaining)
+            with parallel_config(backend="loky", inner_max_num_threads=1):
+                n = 1 if len(remaining) == 1 else n_jobs
+                for row in Parallel(n_jobs=n, return_as="generator_unordered")(tasks):
+                    done.add(row["case_id"])
+                    emit(by_id[row["case_id"]], row)
+            return
+        except BrokenProcessPool as exc:
+            remaining = [j for j in remaining if j.case_id not in done]
+            last = exc
+            force = False  # a job that completed before the pool broke is not computed again
+    for j in remaining:
+        emit(j, record_failure(out_root / JOBS_DIR / j.case_id, j.case_id,
+                               WORKER_LOST.format(f"{type(last).__name__}, in this job or one running beside it"),
+                               meta, str(last)))
+
+
+def _run_dask(client, jobs: list[Job], out_root: Path, meta: dict, force: bool,
+              emit: Callable[[Job, dict], None]) -> None:
+    """dask.distributed futures.  When a worker dies, the scheduler reschedules its jobs on other
+    workers (up to ``distributed.scheduler.allowed-failures`` times, default 3); a job that
+    still cannot finish is recorded as failed and the others go on."""
+    import asyncio
+
+    from dask.distributed import as_completed
+
+    _check_shared(client, out_root / JOBS_DIR)
+    futures = {}
+    for j in jobs:
+        f = client.submit(run_job, *_job_args(j, out_root, meta, force), pure=False,
+                          key=f"moorsweep-run_job-{j.case_id}-{uuid.uuid4().hex[:8]}")
+        futures[f] = j
     try:
-        return json.loads((job_dir / "row.json").read_text())
+        for f in as_completed(list(futures)):
+            j = futures.pop(f)
+            try:
+                row = f.result()
+            except (Exception, asyncio.CancelledError) as exc:
+                name = type(exc).__name__
+                if name == "KilledWorker":
+                    why = WORKER_LOST.format(f"KilledWorker: every dask worker that ran it died, allowed-failures = "
+                                             f"{getattr(exc, 'allowed_failures', '?')}")
+                elif isinstance(exc, asyncio.CancelledError) or "Cancelled" in name:
+                    why = WORKER_LOST.format(f"{name}: the scheduler cancelled it")
+                else:  # run_job itself raised (not the case: e.g. the results directory is not writable)
+                    why = f"job crashed on its worker: {name}: {exc}"
+                row = record_failure(out_root / JOBS_DIR / j.case_id, j.case_id, why, meta, repr(exc))
+            emit(j, row)
+    finally:
+        if futures:  # interrupted: do not leave the cluster busy with this sweep
+            client.cancel(list(futures))
+
+
+def _read_row(job_dir: Path, case_id: str) -> dict:
+    missing = {"case_id": case_id, "status": "missing", "error": "not run (interrupted?)"}
+    try:
+        row = json.loads((job_dir / "row.json").read_text())
+        status = json.loads((job_dir / "status.json").read_text())
     except (OSError, ValueError):
-        return {"case_id": case_id, "status": "missing", "error": "not run (interrupted?)"}
+        return missing
+    return row if row.get("status") == status.get("status") else missing
 
 
 def assemble(plan: Plan, out_root: Path, meta: dict | None = None) -> pd.DataFrame:
-    """Write DIR/<name>/{summary,timeseries,cables}.parquet, sweep.yaml, metadata.json."""
+    """Write DIR/<name>/{summary,timeseries,cables}.parquet, sweep.yaml, metadata.json.
+
+    The per-job tables are streamed into the sweep's tables (one job in memory at a time), so a
+    sweep of 10^4 cases does not need its whole time series in memory.
+    """
     meta = provenance() if meta is None else meta
     sweep_dir = Path(out_root) / plan.name
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    _remove_stale_tmp(sweep_dir)
     rows, ts, cab = [], [], []
     for j in plan.jobs:
         jd = Path(out_root) / JOBS_DIR / j.case_id
@@ -257,22 +536,59 @@ def assemble(plan: Plan, out_root: Path, meta: dict | None = None) -> pd.DataFra
             for name, acc in (("timeseries.parquet", ts), ("cables.parquet", cab)):
                 f = jd / name
                 if f.is_file():
-                    acc.append(pq.read_table(f).to_pandas())
+                    acc.append(f)
     summary = pd.DataFrame(rows)
     for k in METRIC_KEYS:
         if k not in summary:
             summary[k] = np.nan
+    # JSON has no NaN: undefined metrics come back as None; numeric columns stay float
+    text = {"case_id", "status", "error", "trajectory", "hydro.model"}
+    for col in summary.columns:
+        if col not in text and summary[col].dtype == object:
+            conv = pd.to_numeric(summary[col], errors="coerce")
+            if conv.notna().sum() == summary[col].notna().sum():
+                summary[col] = conv.astype(float)
     smeta = dict(meta, name=plan.name, swept=plan.swept)
     write_parquet(sweep_dir / "summary.parquet", summary, smeta)
-    if ts:
-        write_parquet(sweep_dir / "timeseries.parquet", pd.concat(ts, ignore_index=True), smeta)
-    if cab:
-        write_parquet(sweep_dir / "cables.parquet", pd.concat(cab, ignore_index=True), smeta)
+    for name, files in (("timeseries.parquet", ts), ("cables.parquet", cab)):
+        if files:
+            concat_parquet(files, sweep_dir / name, smeta)
+        else:
+            (sweep_dir / name).unlink(missing_ok=True)  # no stale table of an earlier run
     write_text(sweep_dir / "sweep.yaml", yaml.safe_dump(_jsonable(plan.resolved), sort_keys=False))
     window = plan.jobs[0].case.analysis.window if plan.jobs else None
     write_json(sweep_dir / "metadata.json", {**smeta, "source": plan.source, "n_cases": len(plan.jobs),
                                               "analysis_window": list(window) if window else None})
     return summary
+
+
+def concat_parquet(files: list[Path], path: Path, meta: dict, batch_rows: int = 1_000_000) -> None:
+    """Concatenate parquet tables into ``path`` atomically, streaming, on the union of their
+    columns (in order of first appearance; a column a table lacks is null there)."""
+    schemas = [pq.read_schema(f) for f in files]
+    fields: dict[str, pa.Field] = {}
+    for s in schemas:
+        for fld in s:
+            fields.setdefault(fld.name, fld)
+    md = {b"moorsweep": json.dumps(_jsonable(meta)).encode()}
+    schema = pa.schema(list(fields.values()), metadata=md)
+
+    def write(tmp: Path) -> None:
+        with pq.ParquetWriter(tmp, schema) as w:
+            batch, n = [], 0
+            for f in files:
+                t = pq.read_table(f)
+                cols = [t.column(name).cast(fld.type) if name in t.column_names else pa.nulls(len(t), fld.type)
+                        for name, fld in fields.items()]
+                batch.append(pa.Table.from_arrays(cols, schema=schema))
+                n += len(t)
+                if n >= batch_rows:
+                    w.write_table(pa.concat_tables(batch))
+                    batch, n = [], 0
+            if batch:
+                w.write_table(pa.concat_tables(batch))
+
+    _atomic(path, write)
 
 
 def iter_failures(summary: pd.DataFrame) -> Iterable[tuple[str, list[str]]]:

@@ -113,7 +113,7 @@ def simulate(p: SystemParams, s: SolverSettings) -> SimResult:
     dt = choose_dt(p, s)
     nsteps = int(round(s.duration / dt))
     out_every = max(1, int(round(s.output_dt / dt)))
-    snap_every = max(1, int(round(s.snapshot_dt / dt)))
+    snap_every = max(1, int(round(min(s.snapshot_dt, s.duration) / dt)))  # past the end: t = 0 and the end
     n_out = nsteps // out_every + 1
     n_snap = nsteps // snap_every + 1
     out = np.full((n_out, N_OUT), np.nan)

@@ -37,6 +37,11 @@ from moorsweep.errors import ConfigError
 ID_LENGTH = 12  # hex digits of the job id used in paths and tables
 RUNTIME_FIELDS = {"name"}  # excluded from the job id: they do not change the physics
 MAX_JOBS = 100_000
+# A case that cannot finish in reasonable time or memory is an input error, not a hang or an
+# out-of-memory kill: at most MAX_STEPS time steps (hours at ~10-80 us a step) and MAX_OUTPUT_BYTES
+# of output arrays (time series + cable snapshots) per job.
+MAX_STEPS = 1_000_000_000
+MAX_OUTPUT_BYTES = 2 * 1024**3
 
 
 class _Strict(BaseModel):
@@ -52,6 +57,8 @@ class Linspace(_Strict):
         a, b, n = self.linspace
         if n < 1:
             raise ValueError(f"linspace num must be >= 1 (got {n})")
+        if n > MAX_JOBS:
+            raise ValueError(f"linspace num {n} exceeds the limit of {MAX_JOBS} values")
         return [float(x) for x in np.linspace(a, b, n)]
 
 
@@ -64,7 +71,10 @@ class Range(_Strict):
         a, b, s = self.range
         if s == 0 or (b - a) / s < 0:
             raise ValueError(f"range step {s} never reaches stop {b} from {a}")
-        n = int(np.floor((b - a) / s - 1e-9)) + 1
+        span = (b - a) / s
+        if not np.isfinite(span) or span > MAX_JOBS:
+            raise ValueError(f"range [{a}, {b}, {s}] has more than {MAX_JOBS} values")
+        n = int(np.floor(span - 1e-9)) + 1
         return [float(a + i * s) for i in range(n)]
 
 
@@ -222,6 +232,44 @@ def _combinations(spec: SweepSpec | None, source: str) -> list[dict]:
     return combos
 
 
+def _check_name(name: str, source: str) -> None:
+    """The sweep's name becomes the directory OUT/<name>/: one plain path component."""
+    if (not name or name in (".", "..") or name.startswith(".") or any(c in name for c in "/\\\0")
+            or len(name) > 200):
+        raise ConfigError([f"{source}: name: must be a plain directory name (no '/', '\\', NUL or leading "
+                           f"'.', at most 200 characters): it names OUT/<name>/ (got {name!r})"])
+
+
+def _budget_errors(case: Case, source: str, prefix: str) -> list[str]:
+    """Time steps and output memory of one job against MAX_STEPS / MAX_OUTPUT_BYTES."""
+    from moorsweep.integrate import N_OUT
+    from moorsweep.simulate import choose_dt
+
+    s = case.solver
+    try:
+        p = case.to_params()
+        dt = choose_dt(p, case.to_settings())
+    except (ValueError, ArithmeticError):  # the physics reports its own errors later
+        return []
+    key, got = ("solver.dt", s.dt) if s.dt is not None else ("solver.duration", s.duration)
+    steps = s.duration / dt if dt > 0 else float("inf")
+    if not steps <= MAX_STEPS:
+        return [f"{source}: {prefix}{key}: {steps:.3g} time steps (solver.duration / dt, dt = {dt:.3g} s) exceed "
+                f"the limit of {MAX_STEPS:.0e} (got {got!r})"]
+    def samples(interval: float) -> float:  # as simulate() samples: every round(interval / dt) steps
+        every = interval / dt
+        return steps / max(1.0, round(every)) + 1 if every < 1e18 else 1.0
+
+    n_out, n_snap = samples(s.output_dt), samples(s.snapshot_dt)
+    nl, nn = p.n_lines, p.segments + 1
+    nbytes = 8 * (n_out * (N_OUT + nl) + n_snap * nl * nn * 3)
+    if nbytes > MAX_OUTPUT_BYTES:
+        return [f"{source}: {prefix}solver.output_dt: the run would hold {nbytes / 1024**3:.3g} GiB of time series "
+                f"and cable snapshots, over the limit of {MAX_OUTPUT_BYTES / 1024**3:g} GiB: raise "
+                f"solver.output_dt / solver.snapshot_dt or shorten solver.duration (got {s.output_dt!r})"]
+    return []
+
+
 def load_plan(path: Path, overrides: dict[str, Any] | None = None) -> Plan:
     """Read a case or sweep file, apply ``--set`` overrides, expand and validate every job."""
     path = Path(path)
@@ -254,6 +302,7 @@ def load_plan(path: Path, overrides: dict[str, Any] | None = None) -> Plan:
         set_dotted(base, k, v, "--set")
     if not is_sweep:
         name = base.get("name") if isinstance(base.get("name"), str) else path.stem
+    _check_name(name, source)
     # --set wins over the file, also over swept values
     swept_keys = [k for k in spec.params if k not in overrides] if spec is not None else []
     if spec is not None:
@@ -280,6 +329,10 @@ def load_plan(path: Path, overrides: dict[str, Any] | None = None) -> Plan:
             case = validate_case(d, base_source if not combo else source, prefix)
         except ConfigError as err:
             errors.extend(err.lines)
+            continue
+        budget = _budget_errors(case, base_source if not combo else source, prefix)
+        if budget:
+            errors.extend(budget)
             continue
         if case.name is None:
             case = case.model_copy(update={"name": name})

@@ -1,0 +1,2 @@
+mooring:
+  anchors: [[.inf, -8], [8, -8]]

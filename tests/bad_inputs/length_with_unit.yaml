@@ -1,0 +1,3 @@
+# unit written into the value
+cable:
+  length: 12 m

@@ -1,0 +1,5 @@
+name: /tmp/moorsweep-escape
+case: ../../configs/paper.yaml
+sweep:
+  params:
+    cable.length: [12, 13]

@@ -1,0 +1,2 @@
+cable:
+  axial_stiffness: .nan

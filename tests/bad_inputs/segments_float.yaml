@@ -1,0 +1,2 @@
+cable:
+  segments: 20.5

@@ -1,0 +1,4 @@
+case: ../../configs/paper.yaml
+sweep:
+  params:
+    cable.length: []

@@ -1,0 +1,3 @@
+case: ../../configs/paper.yaml
+sweep:
+  params: {}

@@ -1,0 +1,3 @@
+# 7e11 time steps: would never finish
+solver:
+  dt: 1.0e-9

@@ -1,0 +1,2 @@
+cabel:
+  length: 12

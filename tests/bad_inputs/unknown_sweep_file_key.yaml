@@ -1,0 +1,4 @@
+case: ../../configs/paper.yaml
+sweeep:
+  params:
+    cable.length: [12, 13]

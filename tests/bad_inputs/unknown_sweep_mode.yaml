@@ -1,0 +1,5 @@
+case: ../../configs/paper.yaml
+sweep:
+  mode: random
+  params:
+    cable.length: [12, 13]

@@ -1,0 +1,4 @@
+solver:
+  duration: 100
+analysis:
+  window: [50, 200]

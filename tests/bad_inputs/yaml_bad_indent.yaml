@@ -1,0 +1,3 @@
+cable:
+  length: 12
+   segments: 20

@@ -1,0 +1,2 @@
+solver:
+  dt: 0
