@@ -89,6 +89,8 @@ def statics_rows(quick: bool) -> list[Row]:
                 tol = (1e-3 if case == "suspended" else 3e-3) if N >= 50 else 0.05
                 rows.append(_rel("statics", f"catenary {case}, N = {N}", "fairlead reaction [N]", ref,
                                  "exact elastic catenary (MoorPy 1.3 catenary)", val, tol))
+    if catenary is not None:
+        rows += moorpy_current_rows()
     # taut two-line truss (moordyn-moorpy.md section 5 geometry), analytic
     rho, g, vol, m = 1025.0, 9.81, 0.5, 200.0
     p = SystemParams(anchors=np.array([[-30.0, -30.0], [30.0, -30.0]]), current=0.0, hydro_model="morison", cd=0.0,
@@ -112,6 +114,56 @@ def statics_rows(quick: bool) -> list[Row]:
                      st.period_nx, 5e-3))
     rows.append(_rel("statics", "two-line truss", "natural period y [s]", 2 * np.pi * np.sqrt(M / K[1, 1]), src,
                      st.period_ny, 5e-3))
+    return rows
+
+
+def moorpy_current_rows() -> list[Row]:
+    """The paper's two-line mooring (default geometry, whole AUV, 0.0809 m/s) vs a MoorPy System.
+
+    MoorPy solves the same statics with exact elastic catenaries and its quasi-static current
+    drag on the lines; the AUV's mean drag 1/2 rho C_D D L U^2 is given to MoorPy as an external
+    force.  Tolerances: fairlead reactions 0.3 %, height 1 mm (MoorPy's catenary is exact, our
+    N = 40 discretisation error is ~0.1 mm); the current offset x (25 mm) 5 %, because MoorPy
+    distributes the line drag on its own catenary approximation (moordyn-moorpy.md 1.1, 4.3).
+    """
+    import moorpy as mp
+
+    from moorsweep.config import DEFAULT_ANCHORS, DEFAULT_SEABED_Y
+    from moorsweep.integrate import Work
+    from moorsweep.kernels import line_forces
+    from moorsweep.model import pack
+
+    rho, g, U, L, w, d, EA, cd, D, span = 1025.0, 9.81, 0.0809, 12.0, 1.56, 0.02, 1e7, 1.2, 0.534, 7.0
+    B = 49.0 * 7.0
+    surf = 20.0  # MoorPy's z = y - surf
+    ms = mp.System(depth=surf - DEFAULT_SEABED_Y, rho=rho, g=g)
+    ms.setLineType(name="wire", lineType=dict(m=w, d_vol=d, EA=EA, w=(w - rho * np.pi * d * d / 4) * g, d_nom=d,
+                                             Cd=1.2, CdAx=0.008, Ca=1.0, CaAx=0.0, material="wire"))
+    for ax, ay in DEFAULT_ANCHORS:
+        ms.addPoint(1, [ax, 0.0, ay - surf])
+    ms.addPoint(0, [0.0, 0.0, 0.2 - surf], m=0.0, v=B / (rho * g),
+                fExt=np.array([0.5 * rho * cd * D * span * U**2, 0.0, 0.0]))
+    for k in (1, 2):
+        ms.addLine(L, "wire", nSegs=40, pointA=k, pointB=3)
+    ms.current = np.array([U, 0.0, 0.0])
+    ms.initialize()
+    ms.solveEquilibrium(tol=1e-6)
+    ref_r = ms.pointList[2].r
+    p = SystemParams(anchors=np.array(DEFAULT_ANCHORS), current=U, seabed_y=DEFAULT_SEABED_Y, length=L, segments=40,
+                     mass_per_length=w, cable_diameter=d, axial_stiffness=EA, slice_fraction=1.0, net_buoyancy=B,
+                     body_mass=1438.0, body_diameter=D, body_span=span, hydro_model="morison", cd=cd)
+    st = compute_statics(p)
+    s = st.equilibrium
+    wk = Work(2, 40)
+    line_forces(pack(p), s.r, s.v, 1e9, wk.F, wk.M, wk.Ks, wk.Ds, wk.Kn, wk.Cn, wk.T, False)
+    src = "MoorPy 1.3 System (exact catenaries, quasi-static current)"
+    case = "two-line paper mooring in 0.0809 m/s current, whole AUV"
+    rows = [_rel("statics", case, "current offset x_eq [m]", float(ref_r[0]), src, st.x_eq, 0.05),
+            Row("statics", case, "height y_eq [m]", float(ref_r[2] + surf), src, st.y_eq, "±1 mm",
+                bool(abs(st.y_eq - ref_r[2] - surf) < 1e-3))]
+    for k, ln in enumerate(ms.lineList):
+        rows.append(_rel("statics", case, f"fairlead reaction line {k + 1} [N]", float(ln.TB), src,
+                         float(np.hypot(*wk.F[k, -1])), 3e-3))
     return rows
 
 
