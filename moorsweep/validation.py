@@ -58,7 +58,7 @@ def _range(group, case, qty, ref, src, val, lo, hi):
 # ---- 1. statics -------------------------------------------------------------------------------
 
 
-def statics_rows(quick: bool) -> list[Row]:
+def statics_rows(quick: bool, figs: dict | None = None) -> list[Row]:
     from moorsweep.integrate import Work
     from moorsweep.kernels import line_forces
     from moorsweep.model import pack
@@ -80,6 +80,7 @@ def statics_rows(quick: bool) -> list[Row]:
             _, _, fbh, fbv, _ = catenary(-anchor[0], -anchor[1], p0.length, p0.axial_stiffness, p0.cable_wet_weight,
                                          CB=cb)
             ref = float(np.hypot(fbh, fbv))
+            errs = []
             for N in ((10, 50) if quick else (5, 10, 20, 50, 100)):
                 p = SystemParams(segments=N, **base)
                 s = solve_equilibrium(p, initial_guess(p), lock_body=True)
@@ -89,6 +90,9 @@ def statics_rows(quick: bool) -> list[Row]:
                 tol = (1e-3 if case == "suspended" else 3e-3) if N >= 50 else 0.05
                 rows.append(_rel("statics", f"catenary {case}, N = {N}", "fairlead reaction [N]", ref,
                                  "exact elastic catenary (MoorPy 1.3 catenary)", val, tol))
+                errs.append((N, abs(val - ref) / ref))
+            if figs is not None:
+                figs.setdefault("catenary", {})[case] = errs
     if catenary is not None:
         rows += moorpy_current_rows()
     # taut two-line truss (moordyn-moorpy.md section 5 geometry), analytic
@@ -170,7 +174,7 @@ def moorpy_current_rows() -> list[Row]:
 # ---- 2. cable dynamics against MoorDyn ------------------------------------------------------------
 
 
-def moordyn_rows(quick: bool) -> list[Row]:
+def moordyn_rows(quick: bool, figs: dict | None = None) -> list[Row]:
     """Release and forced-surge cases against MoorDyn 2.7.2 (tests/test_vs_moordyn.py has more)."""
     try:
         import moordyn  # noqa: F401
@@ -206,6 +210,9 @@ def moordyn_rows(quick: bool) -> list[Row]:
     ours = simulate_forced(p, SolverSettings(duration=20.0, dt=0.005, output_dt=0.05), motion)
     ref = run_moordyn(MDCase(**md, duration=20.0, dt_out=0.05, forced_motion=lambda t: motion(t)[:2]))
     n = min(len(ours["t"]), len(ref["t"]))
+    if figs is not None:
+        figs["forced"] = (ours["t"][:n], ours["fline_x"][:n], ours["fline_y"][:n], ref["fline_x"][:n],
+                          ref["fline_y"][:n])
     for k in ("fline_x", "fline_y"):
         e = rel_rms(ours[k][1:n], ref[k][1:n])
         rows.append(Row("dynamics", "forced surge 1 m / 10 s (slack-snap)", f"RMS({k}) / range", 0.0, src, e,
@@ -428,7 +435,8 @@ def run_validation(out: Path, quick: bool = False, root: Path | None = None):
     root = Path(__file__).resolve().parent.parent if root is None else Path(root)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows: list[Row] = statics_rows(quick) + moordyn_rows(quick)
+    figs: dict = {}
+    rows: list[Row] = statics_rows(quick, figs) + moordyn_rows(quick, figs)
     calibrated = Case().to_params()
     lit = Case.model_validate({"hydro": {"coefficients": "literature"}}).to_params()
     rig = dict(anchors=np.zeros((0, 2)))
@@ -449,13 +457,40 @@ def run_validation(out: Path, quick: bool = False, root: Path | None = None):
     mark_known(rows)
     df = pd.DataFrame([{**r.__dict__, "error": r.error, "result": verdict(r)} for r in rows])
     df.to_parquet(out / "validation.parquet", index=False)
-    _figures(out, curves, curves_lit, conv, series)
+    _figures(out, curves, curves_lit, conv, series, figs)
     _markdown(out, df, quick)
     return df
 
 
-def _figures(out: Path, curves, curves_lit, conv, series) -> None:
+def _figures(out: Path, curves, curves_lit, conv, series, figs) -> None:
     from matplotlib.figure import Figure
+
+    if "catenary" in figs:
+        fig = Figure(figsize=(5, 3.5))
+        ax = fig.subplots()
+        for case, errs in figs["catenary"].items():
+            ax.loglog([e[0] for e in errs], [max(e[1], 1e-7) for e in errs], "o-", label=case)
+        ax.axhline(1e-3, color="k", ls=":", label="0.1 % (issue 2, N = 50)")
+        ax.set_xlabel("segments N [-]")
+        ax.set_ylabel("|fairlead reaction error| [-]")
+        ax.set_title("lumped mass vs exact elastic catenary (MoorPy)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "statics.png", dpi=110)
+    if "forced" in figs:
+        t, ox, oy, rx, ry = figs["forced"]
+        fig = Figure(figsize=(8, 3.5))
+        ax = fig.subplots()
+        ax.plot(t, rx, "k-", lw=2, label="MoorDyn 2.7.2, F_x")
+        ax.plot(t, ox, "C1--", label="moorsweep, F_x")
+        ax.plot(t, ry, "0.5", lw=2, label="MoorDyn 2.7.2, F_y")
+        ax.plot(t, oy, "C0--", label="moorsweep, F_y")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("line force on the fairlead [N]")
+        ax.set_title("forced surge 1 m / 10 s of the taut truss (slack-snap)")
+        ax.legend(fontsize=7, ncol=2)
+        fig.tight_layout()
+        fig.savefig(out / "dynamics.png", dpi=110)
 
     fig = Figure(figsize=(10, 4))
     ax1, ax2 = fig.subplots(1, 2)
@@ -522,7 +557,8 @@ def _fmt(v) -> str:
 def _markdown(out: Path, df, quick: bool) -> None:
     lines = ["# moorsweep validation", "",
              f"Generated by `moorsweep validate{' --quick' if quick else ''}`; do not edit by hand.", "",
-             "Figures: `wake_oscillator.png`, `convergence.png`" + ("" if quick else ", `paper_comparison.png`") + ".",
+             "Figures: `statics.png`, `dynamics.png`, `wake_oscillator.png`, `convergence.png`"
+             + ("" if quick else ", `paper_comparison.png`") + ".",
              "", "| group | case | quantity | reference | source | moorsweep | error | tolerance | result |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in df.itertuples():
