@@ -11,7 +11,7 @@ constants ``I_*`` name its entries.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -125,7 +125,6 @@ class SystemParams:
     fix_x: bool = False
     drag_amplification: str = "none"
     daf_window: float = 2.0
-    extra: dict = field(default_factory=dict)
 
     # ---- derived quantities -------------------------------------------------------------
     @property

@@ -43,7 +43,6 @@ import pytest
 moordyn = pytest.importorskip("moordyn")
 
 import moorsweep.simulate as msim  # noqa: E402
-from moorsweep.model import SystemParams  # noqa: E402
 from moorsweep.simulate import SolverSettings, simulate  # noqa: E402
 from moorsweep.statics import compute_statics  # noqa: E402
 from moorsweep.refs.moordyn_ref import TRUSS_CASE, MDCase, paired, run_moordyn  # noqa: E402
