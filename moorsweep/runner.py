@@ -434,6 +434,19 @@ def run_plan(plan: Plan, out_root: Path, n_jobs: int = -1, force: bool = False,
     return summary
 
 
+def warm_up() -> None:
+    """Compile (or load) the implicit path's numba kernels here with a tiny run (~0.1 s when cached).
+
+    Without it every loky worker of a first run compiles the same kernels at the same time.
+    """
+    from dataclasses import replace
+
+    from moorsweep.simulate import simulate
+
+    case = Case()
+    simulate(case.to_params(), replace(case.to_settings(), duration=0.5, output_dt=0.05, snapshot_dt=0.5))
+
+
 def _job_args(j: Job, out_root: Path, meta: dict, force: bool) -> tuple:
     return (j.case.model_dump(mode="json"), j.case_id, str(out_root / JOBS_DIR / j.case_id), meta, not force)
 
@@ -446,6 +459,8 @@ def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: b
     from joblib.externals.loky.process_executor import BrokenProcessPool
 
     by_id = {j.case_id: j for j in jobs}
+    if len(jobs) > 1 and n_jobs > 1:
+        warm_up()  # compile once here; the workers then load the on-disk cache instead of compiling
     remaining, last = list(jobs), None
     for _round in range(2):
         done: set[str] = set()
