@@ -60,7 +60,7 @@ class Work:
 
 
 @njit(cache=_CACHE)
-def _forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw):
+def forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw):
     """Put every fairlead node on the AUV, then cable and AUV hydrodynamic forces; max strain."""
     N = r.shape[1] - 1
     for li in range(r.shape[0]):
@@ -84,7 +84,7 @@ def accelerations(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw,
     """
     nl = r.shape[0]
     N = r.shape[1] - 1
-    emax = _forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw)
+    emax = forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw)
     body_totals(P, F, M, Fh, Mb, Fb, R, V)
     if lock_body:
         aR[0] = 0.0
@@ -121,7 +121,7 @@ def record(P, r, v, R, V, wk, t, k, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw, Mb,
     """
     nl = r.shape[0]
     N = r.shape[1] - 1
-    emax = _forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw)
+    emax = forces_at(P, r, v, R, V, wk, t, F, M, Ks, Ds, Kn, Cn, T, Fh, dFdV, dFdw)
     f = P[I_FRAC]
     fcx = 0.0
     fcy = 0.0

@@ -183,15 +183,12 @@ def simulate_forced(p: SystemParams, s: SolverSettings, motion) -> dict:
     nsteps = int(round(s.duration / dt))
     every = max(1, int(round(s.output_dt / dt)))
     rows, tens = [], []
-    from moorsweep.kernels import line_forces
+    from moorsweep.integrate import forces_at
 
     for k in range(nsteps + 1):
         t = k * dt
         if k % every == 0:
-            for li in range(nl):
-                r[li, N] = R
-                v[li, N] = V
-            line_forces(P, r, v, t, w.F, w.M, w.Ks, w.Ds, w.Kn, w.Cn, w.T, False)
+            forces_at(P, r, v, R, V, wk, t, *w.args()[:10])
             f = w.F[:, N, :].sum(axis=0)
             rows.append((t, R[0], R[1], f[0], f[1]))
             tens.append(w.T[:, N - 1].copy())

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from moorsweep.errors import SolverError
-from moorsweep.integrate import Work, galpha_step
-from moorsweep.kernels import body_hydro, body_totals, line_forces
+from moorsweep.integrate import Work, forces_at, galpha_step
+from moorsweep.kernels import body_totals
 from moorsweep.model import SystemParams, pack
 
 # pseudo-transient continuation schedule
@@ -132,12 +132,7 @@ def body_force(p: SystemParams, s: State, P=None, work=None):
     """Net static force on the slice [N] (cables, buoyancy, mean drag), its mass matrix [kg]."""
     P = pack(p) if P is None else P
     work = Work(p.n_lines, p.segments) if work is None else work
-    N = p.segments
-    for li in range(p.n_lines):
-        s.r[li, N] = s.R
-        s.v[li, N] = s.V
-    line_forces(P, s.r, s.v, 1e9, work.F, work.M, work.Ks, work.Ds, work.Kn, work.Cn, work.T, False)
-    body_hydro(P, s.V, np.zeros(4), 1e9, work.Fh, work.dFdV, work.dFdw)
+    forces_at(P, s.r, s.v, s.R, s.V, np.zeros(4), 1e9, *work.args()[:10])
     body_totals(P, work.F, work.M, work.Fh, work.Mb, work.Fb, s.R, s.V)
     return work.Fb.copy(), work.Mb.copy(), work.T.copy()
 
