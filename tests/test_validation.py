@@ -59,3 +59,22 @@ def test_validate_out_naming_a_file_is_one_line_exit_2(tmp_path):
     f.write_text("x")
     res = CliRunner().invoke(app, ["validate", "--quick", "--out", str(f)])
     assert res.exit_code == 2 and res.output.strip() == f"--out: {f}: is a file, not a directory", res.output
+
+
+def test_literature_set_matches_an_independent_implementation_and_the_check_can_fail():
+    """Group 'wake impl': the literature set on the 2-DOF rig against viv-rom.md section 6, which ran
+    the same model with scipy's solve_ivp (reference values and tolerances in LIT_IMPL_REF/_TOL)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from moorsweep.app.config import Case
+    from moorsweep.verification.validation import wake_impl_rows
+
+    rig = dict(anchors=np.zeros((0, 2)))
+    lit = replace(Case.model_validate({"hydro": {"coefficients": "literature"}}).to_params(), **rig)
+    rows = wake_impl_rows(lit)
+    assert len(rows) == 6 and all(r.passed for r in rows), [(r.quantity, r.value) for r in rows]
+    # the calibrated set (C_L0 0.6, eps 0.8) is another model: every row must fail
+    cal = wake_impl_rows(replace(Case().to_params(), **rig))
+    assert not any(r.passed for r in cal), [(r.quantity, r.value) for r in cal]

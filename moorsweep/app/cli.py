@@ -457,7 +457,10 @@ def schema(
 
 _NO_TOLERANCE_WHY = {"convergence": "steps coarser than the default are reported, not judged",
                      "paper": "a comparison with the paper, not a validation",
-                     "paper (CFD)": "a comparison with the paper, not a validation"}
+                     "paper (CFD)": "a comparison with the paper, not a validation",
+                     "fast vs CFD": "the CFD run has no dominant Y period in its window"}
+_LITERATURE_WHY = "the literature set against the experiments, a comparison (its implementation: wake impl)"
+_NO_TOLERANCE_WHY.update({g: _LITERATURE_WHY for g in ("wake V1", "wake V2", "wake V3")})
 
 
 def _validation_counts(df) -> str:

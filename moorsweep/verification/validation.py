@@ -2,7 +2,9 @@
 
 Rows: case, quantity, reference value and source, moorsweep value, error, tolerance, pass.
 Groups (issue 5; ``cfd`` issue 10): statics (exact elastic catenary via MoorPy, analytic truss and spring rig),
-wake oscillator V0-V4 of viv-rom.md section 5.3 on the spring rig, convergence in segments
+wake oscillator V0-V4 of viv-rom.md section 5.3 on the spring rig (the literature coefficient set
+against the experiments as a comparison, and against an independent implementation, ``wake impl``),
+convergence in segments
 and time step (the analogue of Hu 2025 Tables 2-3), and the paper comparison (which is a
 comparison, not a validation: its rows carry no pass/fail).  ``quick`` is the CI subset.
 
@@ -247,10 +249,6 @@ KNOWN_LIMITATIONS = (
     (lambda r: r.group == "wake V1" and "m* = 2.4, alpha = 0.5 " in r.case and "calibrated" in r.case,
      "the wake-oscillator Griffin curve falls faster with damping than the G&W formula; one (C_L0, eps) "
      "set cannot fit both ends (viv-rom.md 6)"),
-    (lambda r: r.group == "wake V1" and "literature" in r.case,
-     "literature coefficients under-predict low-m* amplitudes 2-3x (viv-rom.md 5.1); hence the calibration"),
-    (lambda r: r.group in ("wake V2", "wake V3") and "literature" in r.case,
-     "literature coefficients under-predict low-m* amplitudes 2-3x (viv-rom.md 5.1)"),
     (lambda r: r.group == "wake V3" and r.quantity.startswith(("peak A*_y", "A*_x")),
      "the 2-DOF 'super-upper' branch and the in-line amplitude are not reached: only the cross-flow "
      "oscillator is calibrated (1-DOF data)"),
@@ -320,6 +318,16 @@ def wake_v1_rows(base: SystemParams, label: str, m_stars, alphas, ustars, respon
     return rows, curves
 
 
+def end_of_synchronisation(ustars, amps) -> tuple[int | None, float]:
+    """The last U* whose A*_y is above 1/4 of the peak: (its index, U*); U* is inf where that is the
+    last U* of the sweep, and (None, nan) where every point diverged (V2's definition)."""
+    amps = np.asarray(amps, float)
+    if not np.isfinite(amps).any():
+        return None, float("nan")
+    last = int(np.nonzero(amps > 0.25 * np.nanmax(amps))[0].max())
+    return last, (float(ustars[last]) if last < len(ustars) - 1 else np.inf)
+
+
 def wake_v2_rows(base: SystemParams, label: str, targets=None, ustars=V2_USTARS, response=rig_response):
     """V2, the mass-ratio trend (1-DOF, zeta = 0): end of synchronisation (last U* with A* above
     1/4 of the peak; inf where that is the last U* of the sweep) and f/f_n there.  (rows, curves)"""
@@ -328,13 +336,8 @@ def wake_v2_rows(base: SystemParams, label: str, targets=None, ustars=V2_USTARS,
         us = np.array(ustars)
         res = [response(rig_params(base, ms_, 0.0, u)) for u in us]
         amps = np.array([r["A_y"] for r in res])
-        if np.isfinite(amps).any():
-            big = amps > 0.25 * np.nanmax(amps)
-            last = int(np.nonzero(big)[0].max())
-            u_end = float(us[last]) if last < len(us) - 1 else np.inf
-            f_last = res[last]["f_ratio"]
-        else:  # every point diverged
-            u_end = f_last = float("nan")
+        last, u_end = end_of_synchronisation(us, amps)
+        f_last = res[last]["f_ratio"] if last is not None else float("nan")
         rows.append(_rel("wake V2", f"1-DOF m* = {ms_}, zeta = 0 ({label})", "end of synchronisation U* "
                          "(A* > 1/4 of peak)", uend, "Govardhan & Williamson 2000/2002 (viv-rom V2)", u_end, 0.20))
         rows.append(_rel("wake V2", f"1-DOF m* = {ms_}, zeta = 0 ({label})", "f/f_n at the last synchronised U*",
@@ -356,6 +359,60 @@ def wake_v3_rows(base: SystemParams, label: str, ustars3, response=rig_response)
             _range("wake V3", f"2-DOF m* = 2.6 ({label})", "A*_x at the peak", 0.25,
                    "Jauvtis & Williamson 2004, order 0.1-0.4 (viv-rom V3)", res3[j]["A_x"], 0.1, 0.4)]
     return rows, {"2dof m*=2.6": (ustars3, [r["A_y"] for r in res3])}, j
+
+
+# viv-rom.md section 6 ran an independent implementation of the same 2-DOF relative-velocity model
+# (scipy solve_ivp, continuation up-sweep, statistics over the last 40 % of each run) with the
+# literature coefficients (C_L0 0.3, eps 0.3, A 12, C_D = 1.2 + 0.1 p) on linear springs, f_nx = f_ny,
+# zeta 0.  Its numbers check moorsweep's implementation of that set, code against code.
+LIT_IMPL = ("viv-rom.md 6: independent solve_ivp implementation of the same 2-DOF model with the "
+            "literature coefficients [C]")
+LIT_IMPL_USTARS = (4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0)
+# Tolerances (chosen here from how the reference quotes its numbers, not from moorsweep's values):
+# A*_y +-10 %: two digits, an unstated U* step (the m* 2.6 peak is quoted at "U* 6-7") and
+# continuation there against a start from rest on the rig; A*_x +-25 %: one significant digit
+# (0.02); f_y/f_n +-5 %: three digits, the spectral peak of a finite window; the end of
+# synchronisation: the quoted range 8-9, with V2's definition (A*_y above 1/4 of the peak).
+LIT_IMPL_TOL = {"A_y": 0.10, "A_x": 0.25, "f_ratio": 0.05}
+LIT_IMPL_REF = {2.6: {"A_y": 0.53, "A_x": 0.02, "u_end": (8.0, 9.0)},
+                0.9: {"A_y": 0.54, "A_x": 0.045, "f_ratio": (10.0, 1.43)}}
+
+
+def wake_impl_rows(lit: SystemParams, response=rig_response) -> list[Row]:
+    """The literature set on the 2-DOF rig against viv-rom.md section 6's own runs of it."""
+    rows = []
+    for ms_, ref in LIT_IMPL_REF.items():
+        us = np.array(LIT_IMPL_USTARS)
+        res = [response(rig_params(lit, ms_, 0.0, u, two_dof=True)) for u in us]
+        case = f"2-DOF m* = {ms_}, zeta = 0 (literature)"
+        ay = np.array([r["A_y"] for r in res])
+        rows.append(_rel("wake impl", case, "peak A*_y over U* 4-12 [-]", ref["A_y"], LIT_IMPL, _nanmax(ay),
+                         LIT_IMPL_TOL["A_y"]))
+        rows.append(_rel("wake impl", case, "max A*_x over U* 4-12 [-]", ref["A_x"], LIT_IMPL,
+                         _nanmax([r["A_x"] for r in res]), LIT_IMPL_TOL["A_x"]))
+        if "u_end" in ref:
+            lo, hi = ref["u_end"]
+            rows.append(_range("wake impl", case, "end of synchronisation U* (A* > 1/4 of peak)", 0.5 * (lo + hi),
+                               LIT_IMPL, end_of_synchronisation(us, ay)[1], lo, hi))
+        if "f_ratio" in ref:
+            u, fr = ref["f_ratio"]
+            rows.append(_rel("wake impl", case, f"f_y/f_n at U* = {u:g}", fr, LIT_IMPL,
+                             res[int(np.nonzero(us == u)[0][0])]["f_ratio"], LIT_IMPL_TOL["f_ratio"]))
+    return rows
+
+
+def as_comparison(rows: list[Row], why: str) -> list[Row]:
+    """Turn rows into comparisons (no verdict), keeping their reference, value and error."""
+    for r in rows:
+        r.source, r.tolerance, r.passed = f"{r.source}; comparison only: {why}", "-", None
+    return rows
+
+
+# The literature set against the experiments (V1-V3): shown, not judged.  The set is Facchinetti's
+# published one; moorsweep claims for it only that it is implemented right (group 'wake impl').
+LIT_COMPARISON = ("the literature set is not calibrated for low m* and under-predicts it 2-3x "
+                  "(viv-rom.md 5.1), which is why the default is calibrated; its implementation is "
+                  "checked in 'wake impl'")
 
 
 def wake_rows(base: SystemParams, quick: bool, label: str) -> tuple[list[Row], dict]:
@@ -592,8 +649,10 @@ def run_validation(out: Path, quick: bool = False, root: Path | None = None):
     rig = dict(anchors=np.zeros((0, 2)))
     w_rows, curves = wake_rows(replace(calibrated, **rig), quick, "calibrated")
     rows += w_rows
+    rows += wake_impl_rows(replace(lit, **rig))
     if not quick:
         w_lit, curves_lit = wake_rows(replace(lit, **rig), quick, "literature")
+        as_comparison([r for r in w_lit if r.group in ("wake V1", "wake V2", "wake V3")], LIT_COMPARISON)
         rows += w_lit
     else:
         curves_lit = {}
