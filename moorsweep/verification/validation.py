@@ -250,10 +250,15 @@ KNOWN_LIMITATIONS = (
      "the wake-oscillator Griffin curve falls faster with damping than the G&W formula; one (C_L0, eps) "
      "set cannot fit both ends (viv-rom.md 6)"),
     (lambda r: r.group == "wake V3" and r.quantity.startswith(("peak A*_y", "A*_x")),
-     "the 2-DOF 'super-upper' branch and the in-line amplitude are not reached: only the cross-flow "
-     "oscillator is calibrated (1-DOF data)"),
+     "the 2-DOF 'super-upper' branch and the in-line amplitude are not reached: the set is fitted to 1-DOF "
+     "data; the joint fit to V1-V3 (docs/calibration.md 'Joint fit', 99 points) reaches them only with "
+     "C_L0 0.9-0.98 and A_y 4-5, at the band edge (A*_y 1.26-1.33 against 1.25) and above the fixed-cylinder "
+     "lift, and agrees less with the CFD-coupled paper cases: not adopted"),
     (lambda r: r.group == "wake V2",
-     "the synchronisation range and lower-branch frequency of the calibrated set are not fitted (V1 only)"),
+     "the synchronisation range and lower-branch frequency are not fitted (V1 only); in the joint fit to "
+     "V1-V3 (docs/calibration.md 'Joint fit') every good point fails m* 0.9 (A* stays above 1/4 of its "
+     "peak to U* 25) and m* 2.4's f/f_n is won only by the not-adopted A_y 4-5 sets: a limit of one "
+     "van der Pol oscillator with a constant St"),
     (lambda r: r.group == "fast vs CFD" and not r.passed,
      "the wake oscillator misses the CFD-coupled response: the CFD's x swings at twice the y frequency "
      "(T_x ~ T_nx ~ 14 s at L 12 m) and its y period departs from the mooring's T_ny; against the D/dx-24 "
