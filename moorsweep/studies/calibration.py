@@ -28,7 +28,9 @@ the V3 peak); calibration.md reports them for the candidates.  ``--joint`` appen
 ``grid`` adds stages to it); ``--paper LABEL=SWEEP`` compares finished ``moorsweep run paper_cfd``
 sweeps of candidate sets with the D/dx-24 CFD-coupled runs; ``--md-only`` regenerates
 ``calibration.md`` from the CSVs.  The run of 2026-12-15:
-``--joint`` (grid, inline, refine; 20 Nelder-Mead evaluations), then ``--stages scan,scan-lit,candidates``.
+``--joint`` (grid, inline, refine; 20 Nelder-Mead evaluations), then ``--stages scan,scan-lit,candidates``;
+on 2026-12-15 (second run) ``--stages inline-today``: the in-line oscillator alone on the V3 rows at
+today's cross-flow set (JOINT_GRID_IL_TODAY).
 """
 
 from __future__ import annotations
@@ -89,6 +91,14 @@ JOINT_KEYS = ("cl0", "eps_y", "a_y", "cd_osc", "eps_x", "a_x")
 JOINT_BASELINE = {"cl0": 0.6, "eps_y": 0.8, "a_y": 12.0, "cd_osc": 0.2, "eps_x": 0.3, "a_x": 12.0}
 JOINT_GRID_XF = {"cl0": (0.5, 0.7, 0.9), "eps_y": (0.4, 0.8, 1.6), "a_y": (5.0, 10.0, 20.0)}
 JOINT_GRID_IL = {"cd_osc": (0.2, 0.4, 0.8), "eps_x": (0.05, 0.3), "a_x": (12.0, 24.0)}
+# the in-line oscillator alone refitted to Jauvtis & Williamson (V3) at today's cross-flow set (stage
+# inline-today: V3 screen only, the rows the in-line coefficients reach)
+JOINT_GRID_IL_TODAY = {"cd_osc": (0.2, 0.3, 0.4, 0.6), "eps_x": (0.05, 0.1, 0.2, 0.3), "a_x": (12.0, 18.0, 24.0, 36.0)}
+RUNAWAY_A_X = 1.0  # A*_x above one diameter on the V3 rig: the in-line oscillator has run away
+INLINE_TODAY_NOTE = """Reading: with today's cross-flow set the 2-DOF super-upper branch (A*_y >= 1.25, A*_x >= 0.1)
+appears only beside the in-line runaway (eps_x 0.05-0.1 with C_D' >= 0.4, where a neighbouring A_x swings
+A*_x to 7-20 D): an in-line refit to Jauvtis & Williamson is not robust in this model, so the in-line
+oscillator keeps its literature values (Srinil & Zanganeh 2012) and the two V3 rows stay known limitations."""
 # the reading of the fit, printed in calibration.md under the tables (written after the run of 2026-12-15)
 JOINT_NOTE = """**Reading.**  Three rows fail at (nearly) every good point, so they are limits of this model over
 the explored range, not of the fit: V1 m* 2.4 at alpha 0.5 (the wake-oscillator Griffin curve falls
@@ -234,7 +244,7 @@ def _rank(r: dict) -> tuple:
     return (int(r["failed"]), float(r["J"]))
 
 
-JOINT_STAGES = ("grid", "inline", "refine", "scan", "scan-lit", "candidates")
+JOINT_STAGES = ("grid", "inline", "refine", "scan", "scan-lit", "candidates", "inline-today")
 # rounded versions of points of the fit, measured as written (what a CALIBRATED_* change would be)
 # (the best point, rounded; then the literature-in-line point of the scan-lit stage at eps_y 0.615, which
 # passes V2 m* 2.4 but misses V1 m* 0.9 alpha 0.01 by 0.2 %, with C_L0 lowered a little)
@@ -261,7 +271,8 @@ def joint_fit(path: Path, refine_evals: int = 20, top_xf: int = 2, top_il: int =
     by rows failed, then J).  Without ``grid`` the points already in ``path`` are read and the
     stages are appended to it.  scan-lit: the cross-flow coefficients x/÷ the factors around the best
     point whose in-line oscillator keeps the literature values (in-line kept); candidates: the
-    JOINT_CANDIDATES as written.  Returns the full-row points, best first."""
+    JOINT_CANDIDATES as written; inline-today: the in-line grid JOINT_GRID_IL_TODAY at today's
+    cross-flow set, V3 rows only (stage v3-screen-today).  Returns the full-row points, best first."""
     import csv
     import itertools
 
@@ -285,7 +296,7 @@ def joint_fit(path: Path, refine_evals: int = 20, top_xf: int = 2, top_il: int =
         return r
 
     def full():
-        return sorted((r for r in done if r["stage"] != "v3-screen"), key=_rank)
+        return sorted((r for r in done if not r["stage"].startswith("v3-screen")), key=_rank)
 
     def seen(c):
         return any(all(abs(c[k] - r[k]) < 1e-9 * max(1.0, abs(c[k])) for k in JOINT_KEYS) for r in full())
@@ -329,6 +340,10 @@ def joint_fit(path: Path, refine_evals: int = 20, top_xf: int = 2, top_il: int =
         for c in JOINT_CANDIDATES:
             if not seen(c):
                 record(evaluate_joint(c, "candidate"))
+    if "inline-today" in stages:
+        xf = {k: JOINT_BASELINE[k] for k in ("cl0", "eps_y", "a_y")}
+        for c, e, a in itertools.product(*JOINT_GRID_IL_TODAY.values()):
+            record(evaluate_joint({**xf, "cd_osc": c, "eps_x": e, "a_x": a}, "v3-screen-today", v3_only=True))
     return full()
 
 
@@ -458,6 +473,29 @@ def write_markdown(out: Path) -> None:  # pragma: no cover - a command's output
     print("\n".join(lines))
 
 
+def inline_today_lines(df) -> list[str]:  # pragma: no cover - a command's output
+    """calibration.md's paragraph on stage inline-today (the in-line oscillator alone refitted to V3):
+    the points that pass all V3 rows, each with the largest A*_x of its grid neighbours (one step in
+    one coefficient), and how many points run away in-line."""
+    sc = df[df["stage"] == "v3-screen-today"].reset_index(drop=True)
+    if not len(sc):
+        return []
+    keys = list(JOINT_GRID_IL_TODAY)
+    idx = sc[keys].apply(lambda c: c.map({v: i for i, v in enumerate(JOINT_GRID_IL_TODAY[c.name])}))
+    away = sc["V3 A_x"] > RUNAWAY_A_X
+    L = ["**The in-line oscillator alone refitted to Jauvtis & Williamson** (stage inline-today): today's "
+         f"cross-flow set (C_L0 {JOINT_BASELINE['cl0']:g}, eps_y {JOINT_BASELINE['eps_y']:g}, A_y "
+         f"{JOINT_BASELINE['a_y']:g}) with C_D', eps_x, A_x over the grid {JOINT_GRID_IL_TODAY}, measured on the "
+         f"V3 rows (the 2-DOF rig, where the in-line oscillator acts).  {int((sc['failed'] == 0).sum())} of "
+         f"{len(sc)} points pass all three V3 rows; {int(away.sum())} run away in-line (A*_x > {RUNAWAY_A_X:g} D).", ""]
+    for i in sc.index[sc["failed"] == 0]:
+        near = (idx - idx.loc[i]).abs().sum(axis=1) == 1
+        L.append(f"* C_D' {sc.at[i, 'cd_osc']:g}, eps_x {sc.at[i, 'eps_x']:g}, A_x {sc.at[i, 'a_x']:g}: A*_y "
+                 f"{sc.at[i, 'V3 A_y']:.3g}, A*_x {sc.at[i, 'V3 A_x']:.3g}; of its {int(near.sum())} grid neighbours "
+                 f"{int((near & away).sum())} run away (largest A*_x {sc.loc[near, 'V3 A_x'].max():.3g})")
+    return L + ["", INLINE_TODAY_NOTE, ""]
+
+
 def joint_section(out: Path) -> list[str]:  # pragma: no cover - a command's output
     """The section of calibration.md on the joint fit, from calibration_joint.csv."""
     import pandas as pd
@@ -467,10 +505,10 @@ def joint_section(out: Path) -> list[str]:  # pragma: no cover - a command's out
     if not path.exists():
         return L + ["Not run.", ""]
     df = pd.read_csv(path)
-    fullp = df[df["stage"] != "v3-screen"].sort_values(["failed", "J"])
+    fullp = df[~df["stage"].str.startswith("v3-screen")].sort_values(["failed", "J"])
     cols = [c for c in df.columns if c.startswith("V") and not c.endswith(" ok")]
     L += [f"{len(fullp)} points measured on all {int(fullp['rows'].iloc[0])} rows (wake V1 at m* 2.4 and 0.9, V2, V3; "
-          f"validation.py's functions and full grids) and {int((df['stage'] == 'v3-screen').sum())} in-line points "
+          f"validation.py's functions and full grids) and {int(df['stage'].str.startswith('v3-screen').sum())} in-line points "
           "screened on V3 alone; `calibration_joint.csv` (every point in the order measured).  Objective: rows "
           "failed, then J = sum of (ln(value/reference)/ln(1 + tolerance))^2 (module docstring).  "
           f"Diverged rig runs (SolverError): {int(df['diverged_runs'].sum())} in "
@@ -504,6 +542,7 @@ def joint_section(out: Path) -> list[str]:  # pragma: no cover - a command's out
                      f"{len(sc)} neighbours: {', '.join(str(int(v)) for v in sc['failed'])}; diverged runs in "
                      f"{int((sc['diverged_runs'] > 0).sum())} of them.")
     L += ["", JOINT_NOTE, ""] if JOINT_NOTE else []
+    L += inline_today_lines(df)
     if note.exists():
         L += [note.read_text().rstrip(), ""]
     return L

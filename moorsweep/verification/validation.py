@@ -253,7 +253,8 @@ KNOWN_LIMITATIONS = (
      "the 2-DOF 'super-upper' branch and the in-line amplitude are not reached: the set is fitted to 1-DOF "
      "data; the joint fit to V1-V3 (docs/calibration.md 'Joint fit', 99 points) reaches them only with "
      "C_L0 0.9-0.98 and A_y 4-5, at the band edge (A*_y 1.26-1.33 against 1.25) and above the fixed-cylinder "
-     "lift, and agrees less with the CFD-coupled paper cases: not adopted"),
+     "lift, and agrees less with the CFD-coupled paper cases: not adopted; the in-line oscillator refitted "
+     "alone at this set passes V3 at 2 of 64 points, both beside the in-line runaway (calibration.md)"),
     (lambda r: r.group == "wake V2",
      "the synchronisation range and lower-branch frequency are not fitted (V1 only); in the joint fit to "
      "V1-V3 (docs/calibration.md 'Joint fit') every good point fails m* 0.9 (A* stays above 1/4 of its "
