@@ -14,6 +14,7 @@ directory; returns the table.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -262,10 +263,10 @@ KNOWN_LIMITATIONS = (
      "van der Pol oscillator with a constant St"),
     (lambda r: r.group == "fast vs CFD" and not r.passed,
      "the wake oscillator misses the CFD-coupled response: the CFD's x swings at twice the y frequency "
-     "(T_x ~ T_nx ~ 14 s at L 12 m) and its y period departs from the mooring's T_ny; against the D/dx-24 "
-     "runs calibrated has 2 of 7 amplitudes within 25 % and 1 of 6 periods within 5 %, cfd2d (fitted to "
-     "forced CFD) 3 of 7 and none; the CFD's own period spread between repeated runs is +-8 % "
-     "(docs/paper.md sections 4 and 7)"),
+     "(T_x ~ T_nx ~ 14 s at L 12 m) and its y period departs from the mooring's T_ny; against the finest "
+     "runs (D/dx 32 for the paper case and the a 5 m candidate, else D/dx 24) calibrated has 3 of 7 "
+     "amplitudes within 25 % and 2 of 7 periods within 5 %, cfd2d (fitted to forced CFD) 3 of 7 and none; "
+     "the CFD's own period spread between repeated runs is +-8 % (docs/paper.md sections 4 and 7)"),
     (lambda r: r.group == "wake V4" and "DAF none" in r.case,
      "by design: relative-velocity drag alone amplifies the mean drag too little (viv-rom.md 1.7); "
      "use hydro.drag_amplification"),
@@ -571,9 +572,10 @@ def paper_cfd_rows(root: Path, table: Path = PAPER_CFD_TABLE) -> list[Row]:
     rev = str(df.get("git_revision", pd.Series(["?"])).iloc[0])[:10]
     src = f"stored CFD-coupled run (moorsweep run paper_cfd, D/dx 16, git {rev}; {Path(table).name})"
     rows: list[Row] = []
-    # the D/dx-16 campaign (model "cfd") and D/dx-24 runs (models "cfd-dx24*")
-    grids = {m: ("D/dx 24" if m.startswith("cfd-dx24") else "D/dx 16") for m in dict.fromkeys(df["model"])
-             if m == "cfd" or m.startswith("cfd-dx24")}
+    # the D/dx-16 campaign (model "cfd") and the finer runs (models "cfd-dxNN", NN = D/dx)
+    cells = {m: (16 if m == "cfd" else int(m[len("cfd-dx"):])) for m in dict.fromkeys(df["model"])
+             if m == "cfd" or re.fullmatch(r"cfd-dx\d+", m)}
+    grids = {m: f"D/dx {n}" for m, n in cells.items()}
     for model, grid in grids.items():
         tab = df[df["model"] == model].set_index("case")
         gsrc = src.replace("D/dx 16", grid)
@@ -589,12 +591,11 @@ def paper_cfd_rows(root: Path, table: Path = PAPER_CFD_TABLE) -> list[Row]:
                             float(c["freq_ratio_y_x"]), "-", None))
             rows.append(Row("paper (CFD)", lab, f"trajectory class: {c['trajectory']}", np.nan, "Hu 2025; " + gsrc,
                             np.nan, "-", None))
-    # the fast model against the finest stored CFD run of each case: D/dx 24 (the default grid)
-    # where it exists, else the D/dx-16 campaign.  The coarser run of a case that has both is not
-    # compared as well: the CFD amplitude moves by -11 % to +158 % from D/dx 16 to 24
-    # (docs/paper.md section 7), so the D/dx-16 row measures the grid error, not the fast model.
+    # the fast model against the finest stored CFD run of each case (D/dx 32, 24 or 16).  The
+    # coarser runs of a case are not compared as well: the CFD amplitude moves by -11 % to +158 %
+    # from D/dx 16 to 24 (docs/paper.md section 7), so those rows would measure the grid error.
     tabs = {model: df[df["model"] == model].set_index("case") for model in grids}
-    finest = sorted(tabs, key=lambda m: grids[m] != "D/dx 24")
+    finest = sorted(tabs, key=lambda m: -cells[m])
     for coeffs in ("calibrated", "cfd2d"):
         plan = load_plan(root / "paper_cfd.yaml", {"hydro.model": "wake2dof", "hydro.coefficients": coeffs})
         for job in plan.jobs:
