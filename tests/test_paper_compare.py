@@ -86,23 +86,23 @@ def test_unswept_case_values_from_the_job(tmp_path):
 
 
 def test_fast_model_rows_against_the_finest_stored_cfd_grid():
-    """`moorsweep validate` compares the fast model with the finest stored CFD run of each case:
-    D/dx 24 where the table has it, else D/dx 16 (issue 11 item 5 tolerances: amplitude 25 %,
+    """`moorsweep validate` compares the fast model with the finest stored CFD run of each case
+    (model "cfd" is D/dx 16, "cfd-dxNN" is D/dx NN; issue 11 item 5 tolerances: amplitude 25 %,
     period 5 %).  One amplitude and one period row per (case, coefficient set)."""
     from moorsweep import examples
     from moorsweep.verification.validation import FAST_VS_CFD_AMP_TOL, paper_cfd_rows
 
     table = pd.read_csv(Path(pc.__file__).parent.parent / "verification" / "data" / "paper_cfd.csv")
-    coarse = set(table[table["model"] == "cfd"]["case"])
-    fine = table[table["model"].str.startswith("cfd-dx24")]
+    cfd = table[table["model"].str.fullmatch(r"cfd(-dx\d+)?")].copy()
+    cfd["cells"] = [16 if m == "cfd" else int(m[6:]) for m in cfd["model"]]
+    finest = cfd.sort_values("cells").groupby("case").last()
+    assert finest["cells"].max() == 32  # the table holds D/dx-32 runs: they must be the ones used
     rows = [r for r in paper_cfd_rows(examples.path("paper").parent) if r.group == "fast vs CFD"]
-    assert len(rows) == 2 * 2 * len(coarse | set(fine["case"]))
-    vs24 = [r for r in rows if r.case.endswith("vs D/dx 24")]
-    assert {r.case.split(" (")[0] for r in vs24} == set(fine["case"])
-    vs16 = {r.case.split(" (")[0] for r in rows if r.case.endswith("vs D/dx 16")}
-    assert vs16 == coarse - set(fine["case"])
-    for r in vs24:  # the reference is the stored D/dx-24 value, the error is relative to it
-        ref = float(fine.set_index("case").loc[r.case.split(" (")[0], "amp_y_m" if "amp_y" in r.quantity else "period_y_s"])
+    assert len(rows) == 2 * 2 * len(finest)
+    for r in rows:  # the reference is the finest stored value, the error is relative to it
+        case = r.case.split(" (")[0]
+        assert r.case.endswith(f"vs D/dx {finest.loc[case, 'cells']}"), r.case
+        ref = float(finest.loc[case, "amp_y_m" if "amp_y" in r.quantity else "period_y_s"])
         if not np.isfinite(ref):
             continue
         assert r.reference == pytest.approx(ref)
