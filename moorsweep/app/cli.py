@@ -474,8 +474,10 @@ def _validation_counts(df) -> str:
     skipped = unjudged[unjudged["value"].isna() & ~label]  # nothing measured: the group did not run
     no_tol = unjudged[unjudged["value"].notna() | label]
     if len(no_tol):
-        why = "; ".join(f"{g}: {_NO_TOLERANCE_WHY.get(g, 'no tolerance defined')}"
-                        for g in dict.fromkeys(no_tol["group"]))
+        by_why: dict[str, list[str]] = {}  # groups that share a reason are named together
+        for g in dict.fromkeys(no_tol["group"]):
+            by_why.setdefault(_NO_TOLERANCE_WHY.get(g, "no tolerance defined"), []).append(g)
+        why = "; ".join(f"{', '.join(gs)}: {w}" for w, gs in by_why.items())
         parts.append(f"{len(no_tol)} without a tolerance ({why})")
     if len(skipped):
         why = "; ".join(f"{g}: {c}" for g, c in dict.fromkeys(zip(skipped["group"], skipped["case"])))
