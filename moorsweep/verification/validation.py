@@ -264,7 +264,7 @@ KNOWN_LIMITATIONS = (
     (lambda r: r.group == "fast vs CFD" and not r.passed,
      "the wake oscillator misses the CFD-coupled response: the CFD's x swings at twice the y frequency "
      "(T_x ~ T_nx ~ 14 s at L 12 m) and its y period departs from the mooring's T_ny; against the finest "
-     "runs (D/dx 32 for the paper case, L 14 m and the a 5 m candidate, else D/dx 24) calibrated has 1 of 7 "
+     "runs (D/dx 48 for the a 5 m candidate, 32 for the paper case and L 14 m, else 24) calibrated has 1 of 7 "
      "amplitudes within 25 % (L 14 m misses at +25.0 %) and 2 of 7 periods within 5 %, cfd2d (fitted to "
      "forced CFD) 3 of 7 and none; "
      "the CFD's own period spread between repeated runs is +-8 % (docs/paper.md sections 4 and 7)"),
