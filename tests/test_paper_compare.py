@@ -96,7 +96,7 @@ def test_fast_model_rows_against_the_finest_stored_cfd_grid():
     cfd = table[table["model"].str.fullmatch(r"cfd(-dx\d+)?")].copy()
     cfd["cells"] = [16 if m == "cfd" else int(m[6:]) for m in cfd["model"]]
     finest = cfd.sort_values("cells").groupby("case").last()
-    assert finest["cells"].max() == 32  # the table holds D/dx-32 runs: they must be the ones used
+    assert finest["cells"].max() >= 32  # the table holds D/dx-32 and 48 runs: they must be the ones used
     rows = [r for r in paper_cfd_rows(examples.path("paper").parent) if r.group == "fast vs CFD"]
     assert len(rows) == 2 * 2 * len(finest)
     for r in rows:  # the reference is the finest stored value, the error is relative to it
