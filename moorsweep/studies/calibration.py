@@ -298,8 +298,9 @@ def joint_fit(path: Path, refine_evals: int = 20, top_xf: int = 2, top_il: int =
     def full():
         return sorted((r for r in done if not r["stage"].startswith("v3-screen")), key=_rank)
 
-    def seen(c):
-        return any(all(abs(c[k] - r[k]) < 1e-9 * max(1.0, abs(c[k])) for k in JOINT_KEYS) for r in full())
+    def seen(c, pool=None):
+        return any(all(abs(c[k] - r[k]) < 1e-9 * max(1.0, abs(c[k])) for k in JOINT_KEYS)
+                   for r in (full() if pool is None else pool))
 
     if "grid" in stages:
         record(evaluate_joint(JOINT_BASELINE, "baseline"))
@@ -343,7 +344,9 @@ def joint_fit(path: Path, refine_evals: int = 20, top_xf: int = 2, top_il: int =
     if "inline-today" in stages:
         xf = {k: JOINT_BASELINE[k] for k in ("cl0", "eps_y", "a_y")}
         for c, e, a in itertools.product(*JOINT_GRID_IL_TODAY.values()):
-            record(evaluate_joint({**xf, "cd_osc": c, "eps_x": e, "a_x": a}, "v3-screen-today", v3_only=True))
+            point = {**xf, "cd_osc": c, "eps_x": e, "a_x": a}
+            if not seen(point, [r for r in done if r["stage"] == "v3-screen-today"]):  # a rerun adds nothing twice
+                record(evaluate_joint(point, "v3-screen-today", v3_only=True))
     return full()
 
 
