@@ -6,6 +6,9 @@
     {"kind": "harmonic", "axis": "x" | "y", "amplitude": A [m], "frequency": f [Hz], "phase": rad}
     {"kind": "series", "t": [s], "x": [m], "y": [m]}      (linear interpolation; velocity from
                                                            the interpolant's slope)
+    {"kind": "sum", "components": [motion, ...]}          (positions and velocities added: e.g. a
+                                                           cross-flow harmonic plus an in-line one at
+                                                           twice its frequency, a figure-8 orbit)
 
 Positions in the mooring frame (x along the current, y up).  This is how hydrodynamic
 coefficient databases are built (e.g. Gopalkrishnan 1993 forced cross-flow oscillations).
@@ -45,6 +48,13 @@ def motion_state(motion: dict, t: float) -> tuple[np.ndarray, np.ndarray]:
         i = int(np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2))
         dtt = ts[i + 1] - ts[i]
         v = np.array([(motion["x"][i + 1] - motion["x"][i]) / dtt, (motion["y"][i + 1] - motion["y"][i]) / dtt])
+        return p, v
+    if kind == "sum":
+        p, v = np.zeros(2), np.zeros(2)
+        for c in motion["components"]:
+            pc, vc = motion_state(c, t)
+            p += pc
+            v += vc
         return p, v
     raise ValueError(f"unknown motion kind {kind!r}")
 

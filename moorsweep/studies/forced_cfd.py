@@ -54,6 +54,23 @@ CROSS_FSTAR = (0.12, 0.16, 0.20, 0.24)
 # the D/dx 12 fixed body sheds at f D/U = 0.28 (docs/forced_fixed.csv): one column there
 CROSS_FSTAR_EXTRA = (0.28,)
 
+# (c) issue 21 item 2: the training data of the sync model, at the grid and Re of the design map
+# (D/dx 24; at D/dx 16 the fixed body sits in a low-drag state, C_D 0.71 against 1.10 at 24).
+# Cross-flow map over the issue's ranges A/D 0.1-1.5, f D/U 0.08-0.30 (5 x 5); combined motion at
+# a 2:1 frequency ratio, x = X sin(2 w t' + theta), y = A sin(w t') (the y cycle's phase t' from
+# y's upward zero crossing; Dahl et al. 2007's convention), at the design map's typical cross-flow
+# motion (A/D 0.5, f D/U 0.20: the CFD-coupled cases sit at f D/U 0.22-0.25, A/D 0.35-0.8),
+# X/D 0, 0.25, 0.5, theta every 45 deg.  1 cycle discarded, 2 analysed (short runs at D/dx 24:
+# ~1.1 s of wall time per s of flow on this 2-core machine).
+MAP24_CPD = 24
+MAP24_AD = (0.1, 0.4, 0.75, 1.1, 1.5)
+MAP24_FSTAR = (0.08, 0.13, 0.18, 0.24, 0.30)
+COMB24_FSTAR, COMB24_AD = 0.20, 0.5
+COMB24_XD = (0.25, 0.5)
+COMB24_THETA = tuple(range(0, 360, 45))  # deg
+MAP24_CYCLES = 2
+FIXED24_T, FIXED24_AVG = 240.0, 120.0  # s: developed fixed flow at D/dx 24 (statistics over the last 120 s)
+
 FIXED_T = 300.0        # s of fixed-body flow (0.1 U transverse kick in the first 2 D/U)
 FIXED_AVG_FROM = 100.0  # s: fixed-body statistics over [100, 300] s (~6 shedding periods)
 DT_OUT = 0.25          # s output step (the solver sub-steps to CFL 0.5)
@@ -67,6 +84,9 @@ INLINE_COLS = ["period_s", "amp_m", "cells_per_d", "f_D_over_U", "omega_A_over_U
                "steps", "wall_s"]
 CROSS_COLS = ["f_D_over_U", "A_over_D", "cells_per_d", "period_s", "cycles", "C_Lv", "C_Lv_std",
               "C_La", "C_D_mean_forced", "C_y_rms", "steps", "wall_s"]
+COMB_COLS = ["f_D_over_U", "A_over_D", "X_over_D", "theta_deg", "cells_per_d", "period_s", "cycles",
+             "C_Lv", "C_Lv_std", "C_Dv", "C_Dv_std", "C_La", "C_D_mean_forced", "C_y_rms", "C_x_rms",
+             "steps", "wall_s"]
 
 
 # ------------------------------------------------------------------ post-processing (tested)
@@ -339,6 +359,82 @@ def cross_case(fstar, ad, cpd, developed, work, table, cycles, skip=1.0):
           f"C_D {row['C_D_mean_forced']:.2f}  {steps} steps {wall:.0f} s", flush=True)
 
 
+def combined_motion(fstar: float, ad: float, xd: float, theta_deg: float) -> dict:
+    """The 2:1 motion ``y = A sin(w t')``, ``x = X sin(2 w t' + theta)`` with ``t' = t - T/4`` (the body
+    starts at y = -A at rest across the flow, like the cross-flow runs), as a ``sum`` motion."""
+    freq = fstar * U / D
+    y = {"kind": "harmonic", "axis": "y", "amplitude": ad * D, "frequency": freq, "phase": -0.5 * math.pi}
+    if xd == 0:
+        return {"kind": "sum", "components": [y]}
+    x = {"kind": "harmonic", "axis": "x", "amplitude": xd * D, "frequency": 2.0 * freq,
+         "phase": math.radians(theta_deg) - math.pi}
+    return {"kind": "sum", "components": [y, x]}
+
+
+def combined_case(fstar, ad, xd, theta_deg, cpd, developed, work, table, cycles, skip=1.0):
+    """One combined in-line + cross-flow forced run: C_L,v of y as in :func:`cross_case`, and the
+    in-line counterpart C_D,v = 2 <F_x x'> / (1/2 rho U^2 D span 2w X) (> 0: the flow feeds the in-line
+    motion), both over whole y cycles (= whole x cycles)."""
+    from moorsweep.cfd.forced import run_forced
+    from moorsweep.cfd.solver import FlowSolver
+
+    freq = fstar * U / D
+    period = 1.0 / freq
+    w = 2.0 * math.pi * freq
+    amp, xamp = ad * D, xd * D
+    tag = f"xy_f{fstar:g}_A{ad:g}_X{xd:g}_th{theta_deg:g}_c{cpd}"
+    ck = work / f"case_{tag}.npz"
+    if not ck.exists():
+        shutil.copyfile(developed, ck)
+    steps0 = FlowSolver.load(ck).steps
+    w0 = time.perf_counter()
+    h = run_forced(settings(cpd), combined_motion(fstar, ad, xd, theta_deg), (skip + cycles) * period,
+                   diameter=D, span=SPAN, current=U, dt=DT_OUT, checkpoint_path=str(ck), return_solver=True)
+    wall = time.perf_counter() - w0
+    steps = h.pop("solver").steps - steps0
+    np.savez(work / f"case_{tag}_history.npz", **h)
+    ck.unlink()
+    t = h["t"]
+    m = whole_cycles(t, period, skip, cycles)
+    ay = -w * w * h["y"]
+    clv = lift_in_phase_with_velocity(t[m], h["Fy"][m], h["vy"][m], w, amp)
+    cdv = lift_in_phase_with_velocity(t[m], h["Fx"][m], h["vx"][m], 2.0 * w, xamp) if xd > 0 else float("nan")
+    per_y, per_x = [], []
+    for k in range(cycles):
+        mk = whole_cycles(t, period, skip + k, 1)
+        per_y.append(lift_in_phase_with_velocity(t[mk], h["Fy"][mk], h["vy"][mk], w, amp))
+        if xd > 0:
+            per_x.append(lift_in_phase_with_velocity(t[mk], h["Fx"][mk], h["vx"][mk], 2.0 * w, xamp))
+    row = {"f_D_over_U": fstar, "A_over_D": ad, "X_over_D": xd, "theta_deg": float(theta_deg), "cells_per_d": cpd,
+           "period_s": period, "cycles": cycles, "C_Lv": clv,
+           "C_Lv_std": float(np.std(per_y, ddof=1)) if cycles > 1 else float("nan"), "C_Dv": cdv,
+           "C_Dv_std": float(np.std(per_x, ddof=1)) if cycles > 1 and xd > 0 else float("nan"),
+           "C_La": lift_in_phase_with_acceleration(t[m], h["Fy"][m], ay[m], w, amp),
+           "C_D_mean_forced": float(np.mean(h["C_D"][m])), "C_y_rms": float(np.std(h["C_L"][m])),
+           "C_x_rms": float(np.std(h["C_D"][m])), "steps": steps, "wall_s": wall}
+    append_row(table, COMB_COLS, row)
+    print(f"combined f* {fstar} A/D {ad} X/D {xd} theta {theta_deg}: C_Lv {clv:+.3f} C_Dv {cdv:+.3f} "
+          f"C_D {row['C_D_mean_forced']:.2f}  {steps} steps {wall:.0f} s", flush=True)
+
+
+def map24_jobs() -> list[tuple]:
+    """Every run of part (c), in order: the cross-flow map, then the combined motions."""
+    jobs = [("cross", f, ad) for f in MAP24_FSTAR for ad in MAP24_AD]
+    jobs += [("comb", COMB24_FSTAR, COMB24_AD, 0.0, 0.0)]
+    jobs += [("comb", COMB24_FSTAR, COMB24_AD, xd, float(th)) for xd in COMB24_XD for th in COMB24_THETA]
+    return jobs
+
+
+def shard(jobs: list, spec: str | None) -> list:
+    """``K/N``: every N-th job from the K-th (1-based), so N processes share one campaign."""
+    if not spec:
+        return jobs
+    k, n = (int(x) for x in spec.split("/"))
+    if not 1 <= k <= n:
+        raise SystemExit(f"--shard {spec}: K/N with 1 <= K <= N")
+    return jobs[k - 1::n]
+
+
 def plot_crossflow(table: Path, out_png: Path) -> None:
     """Scatter of C_L,v over (f D/U, A/D) with the interpolated zero crossing per frequency."""
     import matplotlib
@@ -444,9 +540,13 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs", help="directory of the CSV tables and the figure")
     ap.add_argument("--quick", action="store_true", help="smoke run: coarse grid, one short case each")
-    ap.add_argument("--part", default="all", choices=("inline", "crossflow", "extra", "crossextra", "fine", "all"),
+    ap.add_argument("--part", default="all", choices=("inline", "crossflow", "extra", "crossextra", "fine", "all",
+                                                      "map24"),
                     help="all: (a) then (b) at the default grids; extra: in-line A 0.6 m; crossextra: "
-                    "f D/U 0.28 column and A/D 1.25 row; fine: one in-line case at D/dx 24")
+                    "f D/U 0.28 column and A/D 1.25 row; fine: one in-line case at D/dx 24; map24: (c), the "
+                    "sync model's training data at D/dx 24 (forced_crossflow24.csv, forced_combined24.csv)")
+    ap.add_argument("--shard", default=None, metavar="K/N", help="map24: run every N-th case from the K-th "
+                    "(N processes share the campaign; each appends its rows)")
     ap.add_argument("--work", default="results/forced_cfd", help="checkpoints and force histories")
     ap.add_argument("--tables", action="store_true", help="print the markdown tables of the CSVs and exit")
     a = ap.parse_args(argv)
@@ -485,6 +585,19 @@ def main(argv=None) -> None:
             if not _has(read_rows(cross_t), f_D_over_U=fstar, A_over_D=ad, cells_per_d=12):
                 cross_case(fstar, ad, 12, dev12, work, cross_t, cycles=4)
         plot_crossflow(cross_t, out / "forced_crossflow.png")
+    if a.part == "map24":
+        dev24, _ = developed_flow(MAP24_CPD, work, fixed_t, t_end=FIXED24_T, avg_from=FIXED24_AVG)
+        cross24, comb24 = out / f"forced_crossflow24{sfx}.csv", out / f"forced_combined24{sfx}.csv"
+        for job in shard(map24_jobs(), a.shard):
+            if job[0] == "cross":
+                _, f, ad = job
+                if not _has(read_rows(cross24), f_D_over_U=f, A_over_D=ad, cells_per_d=MAP24_CPD):
+                    cross_case(f, ad, MAP24_CPD, dev24, work, cross24, cycles=MAP24_CYCLES)
+            else:
+                _, f, ad, xd, th = job
+                if not _has(read_rows(comb24), f_D_over_U=f, A_over_D=ad, X_over_D=xd, theta_deg=th,
+                            cells_per_d=MAP24_CPD):
+                    combined_case(f, ad, xd, th, MAP24_CPD, dev24, work, comb24, cycles=MAP24_CYCLES)
     if a.part == "fine":  # resolution effect: one in-line case at D/dx 24
         # shorter start-up (160 s, statistics from 80 s) to fit one case's budget; docs/cfd.md:
         # irregular shedding from ~60 s at D/dx 24
