@@ -157,15 +157,26 @@ def test_app_hash_covers_every_module_a_job_runs():
     assert "app/config.py" in files and "app/jobs.py" in files
     assert files <= set(identity.APP_MODULES) | set(identity.NOT_NUMBERS), files
     with tempfile.TemporaryDirectory() as tmp:
-        for name in identity.APP_MODULES:
+        present = [n for n in identity.APP_MODULES if (identity.PACKAGE / n).is_file()]
+        for name in present:
             (Path(tmp) / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(identity.PACKAGE / name, Path(tmp) / name)
         assert identity.app_hash(Path(tmp)) == identity.app_hash()
-        for name in identity.APP_MODULES:
+        for name in present:
             f = Path(tmp) / name
             f.write_bytes(f.read_bytes() + b"\n# edited\n")
             identity._CACHE.pop(Path(tmp), None)
             assert identity.app_hash(Path(tmp)) != identity.app_hash(), name
+
+
+def test_every_coefficient_set_file_is_in_the_app_hash():
+    """Item 13 with the coefficient sets as package data (issue 23 item 6): config.py turns the files
+    under app/data/ into parameters, so each is hashed like code."""
+    from moorsweep.app import identity
+
+    data = {f"app/data/{p.name}" for p in (identity.PACKAGE / "app" / "data").iterdir() if p.is_file()}
+    assert "app/data/coefficient_sets.json" in data
+    assert data <= set(identity.APP_MODULES), data - set(identity.APP_MODULES)
 
 
 def test_job_made_by_other_app_code_is_recomputed(tmp_path, monkeypatch):

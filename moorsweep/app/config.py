@@ -41,12 +41,25 @@ SCHEMA_VERSION = 1
 # whole picture vertically.  Change it here only.
 DEFAULT_ANCHORS = ((-10.0, -6.0), (10.0, -6.0))
 DEFAULT_SEABED_Y = -6.0
-CALIBRATED_CL0 = 0.6  # docs/calibration.md: best of the grid, rms log misfit 0.11 to the Griffin plot
-CALIBRATED_EPS = 0.8
+# Coefficient sets are package data (moorsweep/app/data/*.json, with their sources):
+# coefficient_sets.json holds literature, calibrated and cfd2d; sync_cfd24.json the sync model's
+# set written by `python -m moorsweep.studies.fit_sync` (docs/sync_cfd24.md; tests/test_fit_sync.py)
+DATA_DIR = Path(__file__).resolve().parent / "data"
+SYNC_CFD24_PATH = DATA_DIR / "sync_cfd24.json"
+
+
+def _load_set(path: Path, name: str | None = None) -> dict:
+    """A stored coefficient set (package data) without its ``_about``/``_source`` records."""
+    import json
+
+    d = json.loads(path.read_text())
+    if name is not None:
+        d = d[name]
+    return {k: v for k, v in d.items() if not k.startswith("_")}
+
+
 # `python -m moorsweep.studies.fit_cfd2d` prints this set (docs/cfd2d.md); tests/test_cfd2d.py checks it
-CFD2D_SET = {"cd": 0.707, "strouhal": 0.301, "drag_amplification": "vandiver",
-             "cross_flow": {"cl0": 0.401, "eps": 2.4, "coupling": 33.1},
-             "in_line": {"cd_osc": 0.2, "eps": 0.3, "coupling": 12.0}}
+CFD2D_SET = _load_set(DATA_DIR / "coefficient_sets.json", "cfd2d")
 MAX_STRAIN_REACH = 0.02  # anchors farther than L (1 + this) cannot be reached (steel wire ~1-2 %)
 
 
@@ -432,31 +445,26 @@ SHEDDING_ONSET_RE = 47.0
 # A set may also give the hydro-level fields HYDRO_SET_FIELDS (cfd2d: the flow solver's own drag,
 # Strouhal number and drag amplification).
 HYDRO_SET_FIELDS = ("cd", "strouhal", "drag_amplification")
-COEFFICIENT_SETS = {
-    # Facchinetti, de Langre & Biolley (2004); in-line after Srinil & Zanganeh (2012)
-    "literature": {"cross_flow": {"cl0": 0.3, "eps": 0.3, "coupling": 12.0},
-                   "in_line": {"cd_osc": 0.2, "eps": 0.3, "coupling": 12.0}},
-    # fitted on the 1-DOF spring rig at m* = 0.9 to the Govardhan & Williamson (2006) Griffin
-    # plot: `python -m moorsweep.studies.calibration` (docs/calibration.md, docs/calibration_grid.csv)
-    "calibrated": {"cross_flow": {"cl0": CALIBRATED_CL0, "eps": CALIBRATED_EPS, "coupling": 12.0},
-                   "in_line": {"cd_osc": 0.2, "eps": 0.3, "coupling": 12.0}},
-    # the 2-D flow solver moorsweep.cfd at D/dx 16 (the CFD-coupled paper cases): C_D and St of its
-    # fixed body, the cross-flow oscillator fitted to its forced cross-flow map (D/dx 12, carried to
-    # D/dx 16 at the same f/St) and its fixed-body lift; in-line oscillator kept (no fluctuating drag
-    # in the data); no separate in-line damping (the data do not need one).
-    # `python -m moorsweep.studies.fit_cfd2d` (docs/cfd2d.md, docs/cfd2d.csv); tests/test_cfd2d.py
-    "cfd2d": CFD2D_SET,
-}
+COEFFICIENT_SETS = {name: _load_set(DATA_DIR / "coefficient_sets.json", name)
+                    for name in ("literature", "calibrated", "cfd2d")}
+# the sync model (hydro.model: sync) fitted to the flow solver's forced-motion data at D/dx 24: its
+# fixed body's C_D and St, the drag amplification, and hydro.sync (band, C_v(A/D), in-line force);
+# the wake oscillators as in the calibrated set.  `python -m moorsweep.studies.fit_sync`
+# (docs/sync_cfd24.md, docs/sync_cfd24.csv)
+if SYNC_CFD24_PATH.is_file():
+    COEFFICIENT_SETS["cfd24"] = {**COEFFICIENT_SETS["calibrated"], **_load_set(SYNC_CFD24_PATH)}
 
 
 class Hydro(Strict):
     """Reduced-order hydrodynamic force on the AUV slice (replaces Hu 2025's Fluent CFD)."""
 
-    coefficients: Literal["calibrated", "literature", "cfd2d"] = _f(
-        "calibrated", "-", "docs/calibration.md; Facchinetti et al. 2004; docs/cfd2d.md",
+    coefficients: Literal["calibrated", "literature", "cfd2d", "cfd24"] = _f(
+        "calibrated", "-", "docs/calibration.md; Facchinetti et al. 2004; docs/cfd2d.md; docs/sync_cfd24.md",
         "Named coefficient set: calibrated (Griffin plot, m* 0.9), literature (Facchinetti 2004), cfd2d (the 2-D "
         "flow solver moorsweep.cfd at D/dx 16, fitted to its forced-motion data, docs/cfd2d.md; also sets cd, "
-        "strouhal and drag_amplification).  Fields a case file gives explicitly (under cross_flow/in_line, or cd, "
+        "strouhal and drag_amplification), cfd24 (for hydro.model sync: hydro.sync fitted to the flow solver's "
+        "forced-motion data at D/dx 24, the design map's grid, docs/sync_cfd24.md; also sets cd, strouhal and "
+        "drag_amplification; the wake oscillators keep the calibrated set's values).  Fields a case file gives explicitly (under cross_flow/in_line, or cd, "
         "strouhal, drag_amplification) override the set.")
 
     @model_validator(mode="before")
@@ -467,6 +475,9 @@ class Hydro(Strict):
         name = data.get("coefficients", "calibrated")
         preset = COEFFICIENT_SETS.get(name)
         if preset is None:
+            if name == "cfd24":  # a build without the package data
+                raise ValueError(f"coefficient set cfd24: {SYNC_CFD24_PATH} is missing (python -m "
+                                 "moorsweep.studies.fit_sync writes it)")
             return data  # the Literal check reports the bad name
         data = dict(data)
         for section, vals in preset.items():

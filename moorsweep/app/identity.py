@@ -6,7 +6,8 @@ solver's parameters (the slice mass, the coefficient sets, the automatic time st
 runs the solver (``app/checkpoints.py``: which checkpoint it resumes from) and reduces its output
 to the row and the products, ``app/workspace.py`` writes them (NaN as null, the parquet schema),
 ``errors.py`` the failure reasons, ``app/registry.py`` which provider a ``hydro.model`` name runs
-(``seam.py``: the protocol it follows).  :func:`app_hash` is the hash of those files; a job's status
+(``seam.py``: the protocol it follows), ``app/data/*.json`` the named coefficient sets it reads.
+:func:`app_hash` is the hash of those files; a job's status
 records it (``app_hash``) and a job made by other app code is stale like one made by another solver.
 
 :data:`NOT_NUMBERS` lists the moorsweep modules a job imports that are not in the hash, each with
@@ -23,6 +24,8 @@ PACKAGE = Path(__file__).resolve().parent.parent  # moorsweep/
 APP_MODULES = (
     "app/checkpoints.py", "app/config.py", "app/identity.py", "app/jobs.py", "app/registry.py", "app/workspace.py",
     "errors.py", "seam.py",
+    # package data that config.py turns into parameters: the named coefficient sets
+    "app/data/coefficient_sets.json", "app/data/sync_cfd24.json",
 )
 NOT_NUMBERS = {
     "__init__.py": "the version (recorded on its own, moorsweep_version), the numba cache folder and the "
@@ -41,6 +44,7 @@ def app_hash(package: Path | None = None) -> str:
     if root not in _CACHE:
         h = hashlib.sha256()
         for name in APP_MODULES:
-            h.update(name.encode() + b"\0" + (root / name).read_bytes() + b"\0")
+            f = root / name
+            h.update(name.encode() + b"\0" + (f.read_bytes() if f.is_file() else b"(absent)") + b"\0")
         _CACHE[root] = h.hexdigest()[:16]
     return _CACHE[root]
