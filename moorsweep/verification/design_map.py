@@ -174,7 +174,8 @@ def _report(models) -> str:
     lines = [f"design map: {int(((df['release_x_m'] == 0) & (df['status'] == 'ok')).sum())} cases, "
              f"CFD period spread {period_spread(df)[0]:.3f}"]
     for model in models:
-        per, t = judge(df, model)
+        name, _, cset = model.partition(":")  # MODEL or MODEL:SET (hydro.coefficients)
+        per, t = judge(df, name, {"hydro.coefficients": cset} if cset else None)
         lines.append(f"\n{model}: amplitude within 25 % in {t['amp_frac']:.0%} (target 80 %), period within "
                      f"max(10 %, 2 x spread) in {t['period_frac']:.0%} (70 %), means all within 10 %: "
                      f"{t['means_all']}, orbit class {t['orbit_frac']:.0%} (80 %), L of max amplitude "
@@ -192,13 +193,20 @@ def _report(models) -> str:
 
 def main(argv=None) -> None:  # pragma: no cover - a command
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("results", type=Path, nargs="?", help="the results root (OUT) of the campaign, finished or not")
+    ap.add_argument("results", type=Path, nargs="?", help="the results root (OUT) of the campaign, finished or not; "
+                    "its cases are added to the table (a case already there is replaced)")
     ap.add_argument("--table", type=Path, default=TABLE)
     ap.add_argument("--gate", nargs="*", metavar="MODEL", help="judge these fast models against the map "
-                    "(default: wake2dof sync)")
+                    "(MODEL or MODEL:SET with SET a hydro.coefficients set, e.g. sync:cfd24; default: wake2dof sync)")
     args = ap.parse_args(argv)
     if args.results is not None:
+        import pandas as pd
+
         df = tabulate(args.results)
+        if args.table.is_file():  # the rows of earlier campaigns stay, a case run again is replaced
+            old = pd.read_csv(args.table)
+            df = pd.concat([old[~old["case"].isin(df["case"])], df], ignore_index=True).sort_values(
+                ["release_x_m", "anchor_half_spacing_m", "velocity_m_s", "length_m"])
         args.table.parent.mkdir(parents=True, exist_ok=True)
         df.to_csv(args.table, index=False, float_format="%.5g")
         print(f"{args.table}: {len(df)} rows ({int((df['status'] == 'ok').sum())} ok)")

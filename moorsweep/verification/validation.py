@@ -636,7 +636,9 @@ def design_map_rows() -> list[Row]:
     mean offset x, y and the mean vertical cable force (10 %; offsets under 1 cm in absolute
     terms), the orbit class; over the map the fractions (amplitude 80 %, period 70 %, orbit 80 %)
     and the cable length of maximum amplitude at each velocity.  The default model (wake2dof,
-    calibrated) and sync (MoorDyn's published set).  No row is a known limitation: a miss fails."""
+    calibrated), sync with MoorDyn's published set and sync with the cfd24 set (trained on the flow
+    solver's forced-motion data, never on these free cases).  No row is a known limitation: a miss
+    fails."""
     from moorsweep.verification import design_map as dm
 
     df = dm.load_map()
@@ -645,9 +647,13 @@ def design_map_rows() -> list[Row]:
     spread, _ = dm.period_spread(df)
     rows: list[Row] = []
     src = "CFD-coupled design map, D/dx 24, 700 s (verification/data: paper_cfd.csv cfd-dx24, design_map_cfd.csv)"
-    for model in ("wake2dof", "sync"):
-        per, t = dm.judge(df, model)
-        name = "wake2dof, calibrated (default)" if model == "wake2dof" else "sync, MoorDyn set"
+    from moorsweep.app.config import COEFFICIENT_SETS
+
+    models = [("wake2dof", None, "wake2dof, calibrated (default)"), ("sync", None, "sync, MoorDyn set")]
+    if "cfd24" in COEFFICIENT_SETS:  # trained on the forced-motion CFD, judged here on the free cases
+        models.append(("sync", "cfd24", "sync, cfd24 set"))
+    for model, cset, name in models:
+        per, t = dm.judge(df, model, {"hydro.coefficients": cset} if cset else None)
         for c in per:
             lab = f"{c['case']} ({name})"
             for key, qty in (("amp_y_rms_m", "amp_y_rms [m]"), ("period_y_s", "period_y [s]"),

@@ -1,0 +1,78 @@
+"""Default ``-j`` against ``-j 1`` (issue 20 item 5), measured in one run on this machine.
+
+Run:  python benchmarks/parallel.py [--repeat N] [--skip-regime]
+
+Each row runs ``moorsweep run CONFIG -q --out <fresh folder>`` as a new process (its start-up and
+the worker start-up included, the numba cache warm), alternating the two settings ``--repeat``
+times, and takes the best wall time of each.  Prints a table with the ratio ``-j 1`` / default and
+exits 1 when a target is missed:
+
+  * small sweeps (smoke: 4 cases; velocity: 3 cases): the default is never slower than ``-j 1``
+    (ratio >= 0.95: 5 % is the run-to-run noise of a 5-10 s process on this 2-core machine,
+    measured as the spread of the repeats, which the table prints);
+  * the 100-case regime map: the default is >= 1.7x faster than ``-j 1`` on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ("smoke", "velocity")
+SMALL_MIN_RATIO = 0.95
+REGIME_MIN_RATIO = 1.7
+
+
+def wall(config: str, jobs: str) -> float:
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "moorsweep", "-q", "run", config, "-j", jobs, "--out", tmp]
+        t = time.perf_counter()
+        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        dt = time.perf_counter() - t
+        if p.returncode != 0:
+            raise SystemExit(f"{' '.join(cmd)} exited {p.returncode}: {p.stderr.strip()[-400:]}")
+        return dt
+
+
+def measure(config: str, repeat: int) -> dict:
+    times = {"-1": [], "1": []}
+    for _ in range(repeat):
+        for j in ("-1", "1"):  # alternating, so a slow spell of the machine hits both
+            times[j].append(wall(config, j))
+    best = {j: min(v) for j, v in times.items()}
+    spread = max((max(v) - min(v)) / min(v) for v in times.values())
+    return {"config": config, "default": best["-1"], "one": best["1"], "ratio": best["1"] / best["-1"],
+            "spread": spread}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--skip-regime", action="store_true", help="only the small sweeps")
+    a = ap.parse_args(argv)
+    wall("smoke", "1")  # warm the numba cache of this install (not timed)
+    rows = [measure(c, a.repeat) for c in SMALL]
+    if not a.skip_regime:
+        rows.append(measure("regime", 1))
+    print(f"cores: {os.cpu_count()}")
+    print("| sweep | default -j [s] | -j 1 [s] | -j 1 / default | spread of repeats |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['config']} | {r['default']:.2f} | {r['one']:.2f} | {r['ratio']:.2f} | {100 * r['spread']:.0f} % |")
+    fails = [f"{r['config']}: default slower than -j 1 (ratio {r['ratio']:.2f} < {SMALL_MIN_RATIO})"
+             for r in rows if r["config"] in SMALL and r["ratio"] < SMALL_MIN_RATIO]
+    fails += [f"regime: default only {r['ratio']:.2f}x faster than -j 1 (target {REGIME_MIN_RATIO})"
+              for r in rows if r["config"] == "regime" and r["ratio"] < REGIME_MIN_RATIO]
+    for f in fails:
+        print("MISSED:", f)
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
