@@ -88,3 +88,18 @@ def test_gate_rows_apply_the_gate_to_every_map_case():
     assert frac[0].passed == (frac[0].value >= 0.8)
     lmax = [r for r in rows if r.quantity.startswith("L of max")]
     assert lmax and all(math.isfinite(r.value) and math.isfinite(r.reference) for r in lmax)
+
+
+def test_a_new_campaign_adds_its_cases_and_replaces_only_those_it_ran_again(tmp_path, monkeypatch):
+    """``python -m moorsweep.verification.design_map RESULTS``: the cases of RESULTS join the stored
+    table; a case already there is replaced by its new run, the others stay as they were."""
+    cols = {c: np.nan for c in dm.COLUMNS}
+    row = lambda case, v, amp: {**cols, "case": case, "velocity_m_s": v, "length_m": 14.0,  # noqa: E731
+                                "anchor_half_spacing_m": 10.0, "release_x_m": 0.0, "status": "ok", "amp_y_rms_m": amp}
+    table = tmp_path / "map.csv"
+    pd.DataFrame([row("a", 0.05, 0.1), row("b", 0.06, 0.2)], columns=list(dm.COLUMNS)).to_csv(table, index=False)
+    monkeypatch.setattr(dm, "tabulate", lambda root: pd.DataFrame([row("b", 0.06, 0.25), row("c", 0.07, 0.3)],
+                                                                    columns=list(dm.COLUMNS)))
+    dm.main([str(tmp_path), "--table", str(table)])
+    out = pd.read_csv(table).set_index("case")["amp_y_rms_m"].to_dict()
+    assert out == {"a": 0.1, "b": 0.25, "c": 0.3}

@@ -82,3 +82,30 @@ def test_tables_append_and_resume(tmp_path):
     rows = fc.read_rows(p)
     assert [r["b"] for r in rows] == ["x", "y"]
     assert fc._has(rows, a=2.5) and not fc._has(rows, a=3.0)
+
+
+def test_combined_motion_is_the_2_to_1_orbit_of_its_convention():
+    """Part map24's combined motion: y = A sin(w t'), x = X sin(2 w t' + theta), t' = t - T/4, as a
+    'sum' motion whose position and velocity are those of its parts (exact: the closed forms)."""
+    from moorsweep.cfd.forced import motion_state
+
+    f, ad, xd, th = 0.2, 0.5, 0.25, 60.0
+    m = fc.combined_motion(f, ad, xd, th)
+    w = 2 * math.pi * f * fc.U / fc.D
+    T = 2 * math.pi / w
+    for tt in np.linspace(0.0, 2 * T, 17):
+        tp = tt - T / 4
+        p, v = motion_state(m, tt)
+        assert p[1] == pytest.approx(ad * fc.D * math.sin(w * tp), abs=1e-12)
+        assert p[0] == pytest.approx(xd * fc.D * math.sin(2 * w * tp + math.radians(th)), abs=1e-12)
+        assert v[1] == pytest.approx(ad * fc.D * w * math.cos(w * tp), abs=1e-12)
+        assert v[0] == pytest.approx(2 * w * xd * fc.D * math.cos(2 * w * tp + math.radians(th)), abs=1e-12)
+    # the body starts at rest across the flow (y = -A, y' = 0), like the pure cross-flow runs
+    p0, v0 = motion_state(fc.combined_motion(f, ad, 0.0, 0.0), 0.0)
+    assert p0[1] == pytest.approx(-ad * fc.D) and v0[1] == pytest.approx(0.0, abs=1e-15) and p0[0] == 0.0
+
+
+def test_shards_cover_every_map24_job_once():
+    jobs = fc.map24_jobs()
+    parts = [fc.shard(jobs, f"{k}/3") for k in (1, 2, 3)]
+    assert sorted(map(str, sum(parts, []))) == sorted(map(str, jobs)) and len(jobs) == 25 + 1 + 16
