@@ -173,14 +173,14 @@ from moorsweep.app.cli import app
 real = jobs._CfdRun.save
 
 def prof(frame, event, arg):
-    # numba's boxing of copy_dyn's result (a Dyn NamedTuple) unpickles the class in Python
+    # numba's boxing of copy_state's result (a State NamedTuple) unpickles the class in Python
     if event == "call" and frame.f_code.co_name == "_numba_unpickle":
         sys.setprofile(None)
         signal.raise_signal(signal.SIGINT)
 
 def save(self, core):
     real(self, core)
-    sys.setprofile(prof)  # after the first checkpoint: the next coupled step's copy_dyn
+    sys.setprofile(prof)  # after the first checkpoint: the next coupled step's copy_state
 
 jobs._CfdRun.save = save
 app(sys.argv[1:])
@@ -188,8 +188,8 @@ app(sys.argv[1:])
 
 
 def test_sigint_inside_numbas_boxing_of_a_step_does_not_crash(tmp_path):
-    """The segfault of item 25 (exit -11 at stepper.py `trial = copy_dyn(self.S)`): a signal whose
-    handler raised while numba boxed copy_dyn's NamedTuple result made numba's box_namedtuple call
+    """The segfault of item 25 (exit -11 at stepper.py `trial = copy_state(self.S)`): a signal whose
+    handler raised while numba boxed copy_state's NamedTuple result made numba's box_namedtuple call
     a NULL class (numba.core.serialize._numba_unpickle returned NULL; no check in boxing.py).  The
     handler now only records: the run stops at the next step, exit 130, checkpoint whole."""
     out = tmp_path / "out"

@@ -176,7 +176,7 @@ def test_energy_conserved_without_drag_and_damping():
     drifts = []
     for fac in (0.2, 0.1):
         s0 = st.equilibrium.copy()
-        s0.R += (0.3, 0.2)  # released 0.36 m off equilibrium, lines stay taut
+        s0.R[:] += (0.3, 0.2)  # released 0.36 m off equilibrium, lines stay taut
         e0 = _energy(p, None, s0.r, s0.v, s0.R, s0.V)
         dt = fac * p.explicit_dt_limit()
         w = make_work(p.n_lines, p.segments)

@@ -5,11 +5,11 @@ whatever bytecode the main thread was running: inside a lazy import, a pydantic 
 (pydantic-core turns an exception raised in a serializer into a PydanticSerializationError, so
 the interrupt became a failed case or a traceback, exit 1), numba's dispatcher and cache
 loading, a checkpoint or table write, or the stepper's Python code between compiled calls.  One
-of those crashed the process: numba boxes a NamedTuple result (``copy_dyn``'s ``Dyn`` in the
+of those crashed the process: numba boxes a NamedTuple result (``copy_state``'s ``State`` in the
 coupled step) by unpickling its class with a Python function (``numba.core.serialize.
 _numba_unpickle``) and calls that class without checking it; an exception raised by the handler
 inside that function made it a NULL call, a segmentation fault (exit -11 at
-``core/stepper.py`` ``trial = copy_dyn(self.S)``; tests/test_interrupts.py reproduces it).
+``core/stepper.py`` ``trial = copy_state(self.S)``; tests/test_interrupts.py reproduces it).
 
 Here the handler only records the signal; :func:`check` raises :class:`Interrupted` where that
 is safe:

@@ -18,7 +18,7 @@ pseudo-transient continuation used by :mod:`moorsweep.core.statics` for equilibr
 Layout of the wake vector ``wk``: (q, dq/dt, p, dp/dt); ``wa``: (d2q/dt2, d2p/dt2).
 
 Arguments: ``P`` the parameters (:class:`moorsweep.core.model.Params`), ``S`` the state of the
-implicit integrator (:class:`Dyn`), ``W`` the scratch arrays (:class:`Work`), ``ga`` the
+implicit integrator (:class:`State`), ``W`` the scratch arrays (:class:`Work`), ``ga`` the
 generalised-alpha parameters (:class:`GAlpha`), ``daf`` the drag-amplification memory.
 """
 
@@ -32,7 +32,7 @@ from moorsweep.core.kernels import (
 )
 from typing import NamedTuple
 
-from moorsweep.core.model import BODY_DOF, HM_SYNC, HM_WAKE2DOF, LINE_DX, LINE_DY, N_EXT, N_WAKE_ACC
+from moorsweep.core.model import BODY_DOF, HM_SYNC, HM_WAKE2DOF, LINE_DX, LINE_DY, N_EXT, N_WAKE_ACC, State
 from moorsweep.core.outputs import (  # noqa: F401  (N_OUT, OUT_COLUMNS re-exported)
     COL_FCX, COL_FCY, COL_FHX, COL_FHY, COL_P, COL_Q, COL_SLACK, COL_T, COL_TMAX, COL_VX, COL_VY, COL_X, COL_Y, N_OUT,
     OUT_COLUMNS,
@@ -98,23 +98,6 @@ def make_work(nl: int, N: int) -> Work:
                 T=np.zeros((nl, N)), Fh=np.zeros(BODY_DOF), dFdV=np.zeros((BODY_DOF, BODY_DOF)),
                 dFdw=np.zeros((BODY_DOF, N_WAKE_ACC)), ext=np.zeros(N_EXT), Mb=np.zeros((BODY_DOF, BODY_DOF)),
                 Fb=np.zeros(BODY_DOF))
-
-
-class Dyn(NamedTuple):
-    """State of the implicit integrator, changed in place by each step: node positions r [m],
-    velocities v [m/s], accelerations a [m/s^2] (n_lines, N+1, 2); the AUV's R, V, A (BODY_DOF,); wake
-    wk (q, dq/dt, p, dp/dt) and wa (d2q/dt2, d2p/dt2); drag-amplification memory daf
-    (model.DAF_*)."""
-
-    r: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    R: np.ndarray
-    V: np.ndarray
-    A: np.ndarray
-    wk: np.ndarray
-    wa: np.ndarray
-    daf: np.ndarray
 
 
 class GAlpha(NamedTuple):
@@ -854,9 +837,9 @@ def galpha_step(P, S, t, dt, ga, lock_body, lock_wake, tol, max_iter, W, Apres):
 
 
 @njit(cache=_CACHE, error_model="numpy")
-def copy_dyn(S):
-    """A deep copy of a :class:`Dyn` (compiled; callable from Python too)."""
-    return Dyn(S.r.copy(), S.v.copy(), S.a.copy(), S.R.copy(), S.V.copy(), S.A.copy(), S.wk.copy(),
+def copy_state(S):
+    """A deep copy of a :class:`~moorsweep.core.model.State` (compiled; callable from Python too)."""
+    return State(S.r.copy(), S.v.copy(), S.a.copy(), S.R.copy(), S.V.copy(), S.A.copy(), S.wk.copy(),
                S.wa.copy(), S.daf.copy())
 
 
@@ -910,7 +893,7 @@ def implicit_step(P, S, t, dt, ga, lock_body, lock_wake, tol, max_iter, W, A0):
         nsub = 2
         while not ok and nsub <= 64:
             # restart the step as nsub sub-steps from the saved state
-            saved = copy_dyn(S)
+            saved = copy_state(S)
             ok = True
             h = dt / nsub
             for j in range(nsub):

@@ -8,7 +8,7 @@ direction of the current; ``y`` vertical, positive up.  The AUV is released at `
 What the compiled (numba) kernels read is :class:`Params`, a NamedTuple of scalars and one array
 of per-line properties built by :func:`compile_params` (numba passes NamedTuples by value and caches functions
 taking them on disk, unlike jitclasses: numba issues 6522, 9659).  The run state lives apart
-from it (integrate.Dyn; the drag-amplification memory in its own ``daf`` array).
+from it (:class:`State`, the one state type of the statics, the integrators and the stepper).
 
 Cable properties (:data:`CABLE_FIELDS`) are each either one value shared by every line or an
 array with one value per line; the segment count is shared (all lines live in one
@@ -65,6 +65,45 @@ CABLE_FIELDS = ("length", "mass_per_length", "cable_diameter", "axial_stiffness"
 DAF_YM, DAF_MS, DAF_FACTOR, DAF_PHI, DAF_T, DAF_OMEGA, DAF_VMS, DAF_AMS, DAF_CV, N_DAF = range(10)
 
 DRAG_AMPLIFICATION = {"none": 0, "blevins": 1, "vandiver": 2}
+
+
+class State(NamedTuple):
+    """The state of the whole system, the one state type of moorsweep's core: the statics' held
+    and equilibrium states, the integrators' run state (changed in place by each step, also in
+    compiled code) and :attr:`moorsweep.core.stepper.Stepper.state`.
+
+    ``r, v, a`` (n_lines, N+1, 2): cable node positions [m], velocities [m/s], accelerations
+    [m/s^2] (node N is each line's fairlead); ``R, V, A`` (BODY_DOF,): the AUV slice's position
+    [m], velocity [m/s], acceleration [m/s^2]; ``wk`` (2 N_WAKE_ACC,): wake (q, dq/dt, p, dp/dt)
+    [-, 1/s]; ``wa`` (N_WAKE_ACC,): (d2q/dt2, d2p/dt2) [1/s^2]; ``daf`` (N_DAF,): the slow
+    hydrodynamic memory (layout ``DAF_*``).  A state at rest has zero velocities and accelerations.
+    """
+
+    r: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    R: np.ndarray
+    V: np.ndarray
+    A: np.ndarray
+    wk: np.ndarray
+    wa: np.ndarray
+    daf: np.ndarray
+
+    def copy(self) -> "State":
+        """A deep copy (every array copied; compiled code uses ``integrate.copy_state``)."""
+        return State(*(np.array(x, copy=True) for x in self))
+
+
+def rest_state(r: np.ndarray, R, wk=None, daf=None) -> State:
+    """A :class:`State` at rest: nodes ``r``, body at ``R``, the wake ``wk`` (default 0) and the
+    memory ``daf`` (default: nothing yet, factor 1: no drag amplification, C_v = 0)."""
+    r = np.array(r, dtype=float)
+    if daf is None:
+        daf = np.zeros(N_DAF)
+        daf[DAF_FACTOR] = 1.0
+    return State(r, np.zeros_like(r), np.zeros_like(r), np.array(R, dtype=float), np.zeros(BODY_DOF),
+                 np.zeros(BODY_DOF), np.zeros(2 * N_WAKE_ACC) if wk is None else np.array(wk, dtype=float),
+                 np.zeros(N_WAKE_ACC), np.array(daf, dtype=float))
 
 # rows of Params.line (the per-line properties of the compiled kernels): unstretched length
 # [m], mass per length [kg/m], diameter [m], EA [N], internal damping BA [N s], normal and

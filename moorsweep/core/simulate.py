@@ -12,20 +12,20 @@ import numpy as np
 
 from moorsweep.errors import SolverError
 from moorsweep.core.integrate import (
-    N_OUT, OK, OUT_COLUMNS, STATUS_REASON, Dyn, _bad, _snapshot, accelerations, alpha_force_row,
+    N_OUT, OK, OUT_COLUMNS, STATUS_REASON, _bad, _snapshot, accelerations, alpha_force_row,
     alpha_parameters, force_row, forces_at, galpha_step, make_work, put_alpha_forces, record, run_explicit,
     run_implicit,
 )
 from moorsweep.core.kernels import line_forces
 from moorsweep.core.model import (
-    BODY_DOF, INITIAL_STATES, INTEGRATORS, N_WAKE_ACC, SolverSettings, SystemParams, choose_dt, compile_params,
-    initial_daf,
+    BODY_DOF, INITIAL_STATES, INTEGRATORS, N_WAKE_ACC, SolverSettings, State, SystemParams, choose_dt,
+    compile_params, initial_daf,
 )
-from moorsweep.core.statics import State, Statics, compute_statics
+from moorsweep.core.statics import Statics, compute_statics
 from moorsweep.core.stepper import Stepper, initial_state
 
 
-CHECKPOINT_KEYS = ("r", "v", "a", "R", "V", "A", "wk", "wa", "daf")  # the Stepper's Dyn state
+CHECKPOINT_KEYS = State._fields  # the Stepper's whole state (model.State)
 
 
 def _run_stepper(p, s, hydro, st, s0, nsteps, out_every, snap_every, out, tens, snap_r, snap_T, checkpoint=None):
@@ -33,7 +33,7 @@ def _run_stepper(p, s, hydro, st, s0, nsteps, out_every, snap_every, out, tens, 
 
     ``checkpoint`` (optional): an object with ``every`` (steps between saves, > 0), ``load()``
     (the dict last passed to ``save``, or None to start from the beginning) and ``save(dict)``.
-    The dict holds the step index, the time, the records so far, the full Dyn state and the
+    The dict holds the step index, the time, the records so far, the full State and the
     counters; restoring it continues the run bit for bit (the provider restores its own state
     in ``load``, before the Stepper asks it for a first force at the restored time)."""
     first = k_out = k_snap = 0
@@ -42,7 +42,7 @@ def _run_stepper(p, s, hydro, st, s0, nsteps, out_every, snap_every, out, tens, 
         first, k_out, k_snap = int(saved["step"]), int(saved["k_out"]), int(saved["k_snap"])
         out[:k_out], tens[:k_out] = saved["out"], saved["tens"]
         snap_r[:k_snap], snap_T[:k_snap] = saved["snap_r"], saved["snap_T"]
-        s0 = State(*(np.array(saved[k], float) for k in ("r", "v", "R", "V", "wk")))
+        s0 = State(*(np.array(saved[k], float) for k in CHECKPOINT_KEYS))
         stepper = Stepper(p, s, hydro, start=s0, statics=st, t0=float(saved["t"]))
         for k in CHECKPOINT_KEYS:  # the algorithmic accelerations and the memory, not recomputed ones
             getattr(stepper.S, k)[...] = saved[k]
@@ -161,7 +161,7 @@ def simulate(p: SystemParams, s: SolverSettings, hydro=None, checkpoint=None) ->
         A = np.zeros(BODY_DOF)
         wa = np.zeros(N_WAKE_ACC)
         accelerations(P, r, v, R, V, wk, daf, 0.0, w, a, A, wa, False, p.hydro_model != "wake2dof")
-        S = Dyn(r, v, a, R, V, A, wk, wa, daf)
+        S = State(r, v, a, R, V, A, wk, wa, daf)
         status, t_end, n_sub = run_implicit(
             P, S, 0.0, dt, nsteps, out_every, snap_every, s.strain_limit, alpha_parameters(s.rho_inf),
             s.newton_tol, s.max_newton, w, out, tens, snap_r, snap_T, False)
@@ -210,7 +210,7 @@ def simulate_forced(p: SystemParams, s: SolverSettings, motion) -> dict:
     wa = np.zeros(N_WAKE_ACC)
     ga = alpha_parameters(s.rho_inf)
     beta = ga.beta
-    S = Dyn(r, v, a, R, V, A, wk, wa, initial_daf(p))
+    S = State(r, v, a, R, V, A, wk, wa, initial_daf(p))
     dt = choose_dt(p, s)
     nsteps = int(round(s.duration / dt))
     every = max(1, int(round(s.output_dt / dt)))

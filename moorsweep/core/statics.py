@@ -21,9 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from moorsweep.errors import SolverError
-from moorsweep.core.integrate import Dyn, GAlpha, forces_at, galpha_step, make_work
+from moorsweep.core.integrate import GAlpha, copy_state, forces_at, galpha_step, make_work
 from moorsweep.core.kernels import body_totals
-from moorsweep.core.model import BODY_DOF, DAF_FACTOR, N_DAF, N_WAKE_ACC, SystemParams, compile_params, current_speed
+from moorsweep.core.model import (
+    BODY_DOF, DAF_FACTOR, N_DAF, N_WAKE_ACC, State, SystemParams, compile_params, current_speed, rest_state,
+)
 
 # pseudo-transient continuation schedule
 PTC_H0 = 0.05  # first pseudo step [s]
@@ -83,20 +85,6 @@ def _v_shape(a, b, length, segments, seabed_y, sag_dir):
     return nodes
 
 
-@dataclass
-class State:
-    """Positions and velocities of the whole system (see :mod:`moorsweep.core.kernels` layout)."""
-
-    r: np.ndarray
-    v: np.ndarray
-    R: np.ndarray
-    V: np.ndarray
-    wk: np.ndarray
-
-    def copy(self) -> "State":
-        return State(self.r.copy(), self.v.copy(), self.R.copy(), self.V.copy(), self.wk.copy())
-
-
 def initial_guess(p: SystemParams, body=None) -> State:
     """Rest state with V-shaped lines from each anchor to its attachment point on the AUV, whose
     centre is at ``body`` (default release): line l ends at ``R + attachments[l]``."""
@@ -107,7 +95,7 @@ def initial_guess(p: SystemParams, body=None) -> State:
     fairleads = p.fairleads(R)
     for li, anc in enumerate(np.asarray(p.anchors, float)):
         r[li] = initial_line_shape(anc, fairleads[li], lengths[li], N, p.seabed_y)
-    return State(r, np.zeros_like(r), R, np.zeros(BODY_DOF), np.zeros(2 * N_WAKE_ACC))
+    return rest_state(r, R)
 
 
 def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, work=None,
@@ -123,16 +111,11 @@ def solve_equilibrium(p: SystemParams, state: State, lock_body: bool, P=None, wo
     P = P._replace(current=current_speed(P, t_eval), current_ramp=0.0, tide_amp=0.0)
     nl, N = p.n_lines, p.segments
     work = make_work(nl, N) if work is None else work
-    s = state.copy()
-    s.v[:] = 0.0
-    s.V[:] = 0.0
-    s.wk[:] = 0.0
-    a = np.zeros_like(s.r)
-    A = np.zeros(BODY_DOF)
-    wa = np.zeros(N_WAKE_ACC)
-    daf = np.zeros(N_DAF)
-    daf[DAF_FACTOR] = 1.0  # no drag amplification (and, C_v = 0, no sync lift) in the statics
-    S = Dyn(s.r, s.v, a, s.R, s.V, A, s.wk, wa, daf)
+    s = copy_state(state)
+    for x in (s.v, s.V, s.wk, s.a, s.A, s.wa, s.daf):
+        x[:] = 0.0
+    s.daf[DAF_FACTOR] = 1.0  # no drag amplification (and, C_v = 0, no sync lift) in the statics
+    S, a, A = s, s.a, s.A
     backward_euler = GAlpha(0.0, 0.0, 1.0, 1.0)
     h = PTC_H0
     folded = False
@@ -242,7 +225,7 @@ def compute_statics(p: SystemParams) -> Statics:
     for j in range(BODY_DOF):
         fs = []
         for sign in (1.0, -1.0):
-            s = eq.copy()
+            s = copy_state(eq)
             s.R[j] += sign * STIFFNESS_DX
             s = solve_equilibrium(p, s, lock_body=True, P=P, work=work)
             fs.append(body_force(p, s, P, work)[0])

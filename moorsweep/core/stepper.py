@@ -23,54 +23,28 @@ trajectory is identical bit for bit (tests/test_seam.py).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
 from moorsweep.core.hydro import check_provider
 from moorsweep.core.integrate import (
-    NEWTON, STATUS_REASON, Dyn, accelerations, alpha_parameters, copy_dyn, galpha_step, implicit_step, make_work,
+    NEWTON, STATUS_REASON, accelerations, alpha_parameters, copy_state, galpha_step, implicit_step, make_work,
 )
 from moorsweep.core.kernels import update_daf
 from moorsweep.core.model import (
     BODY_DOF, EXT_F, EXT_J, EXT_MA, EXT_V, N_WAKE_ACC, SolverSettings, SystemParams, choose_dt, compile_params,
     initial_daf,
 )
-from moorsweep.core.statics import State, Statics, compute_statics
+from moorsweep.core.model import State
+from moorsweep.core.statics import Statics, compute_statics
 from moorsweep.errors import SolverError
 
 MAX_HALVINGS = 6  # a failed coupled step is bisected down to dt / 2^6 = dt / 64
 
 
-@dataclass
-class StepState:
-    """Full state of the integrator at time ``t`` [s] (layout of :mod:`moorsweep.core.kernels`).
-
-    ``r, v, a`` (n_lines, N+1, 2): node positions [m], velocities [m/s], accelerations [m/s^2];
-    ``R, V, A`` (BODY_DOF,): the AUV slice; ``wk`` (4,): wake (q, dq/dt, p, dp/dt) [-, 1/s];
-    ``wa`` (2,): (d2q/dt2, d2p/dt2) [1/s^2]; ``daf`` (3,): drag-amplification memory (running
-    mean of y [m], running mean square of its deviation [m^2], current factor [-]).
-    """
-
-    t: float
-    r: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    R: np.ndarray
-    V: np.ndarray
-    A: np.ndarray
-    wk: np.ndarray
-    wa: np.ndarray
-    daf: np.ndarray
-
-    def copy(self) -> "StepState":
-        return StepState(self.t, *(np.array(x, copy=True) for x in
-                                   (self.r, self.v, self.a, self.R, self.V, self.A, self.wk, self.wa, self.daf)))
-
-
 def initial_state(p: SystemParams, s: SolverSettings, st: Statics) -> State:
     """Start state of a run: the held or the equilibrium statics at rest, wake at (q0, p0)."""
-    s0 = (st.held if s.initial == "held" else st.equilibrium).copy()
+    s0 = copy_state(st.held if s.initial == "held" else st.equilibrium)
     s0.v[:] = 0.0
     s0.V[:] = 0.0
     if p.hydro_model == "wake2dof":
@@ -120,9 +94,11 @@ class Stepper:
             start = initial_state(p, s, self.statics)
         else:
             self.statics = statics
-            start = start.copy()
-        self.S = Dyn(start.r, start.v, np.zeros_like(start.r), start.R, start.V, np.zeros(BODY_DOF), start.wk,
-                     np.zeros(N_WAKE_ACC), initial_daf(p))
+            start = copy_state(start)
+        # positions, velocities and wake of the start; the accelerations are computed below and the
+        # slow memory starts afresh (a checkpoint restores both: simulate._run_stepper)
+        self.S = State(start.r, start.v, np.zeros_like(start.r), start.R, start.V, np.zeros(BODY_DOF), start.wk,
+                       np.zeros(N_WAKE_ACC), initial_daf(p))
         self._t0 = float(t0)
         self._k = 0  # whole steps of the default dt taken (t = t0 + k dt while only those are taken)
         self._t = float(t0)
@@ -148,13 +124,12 @@ class Stepper:
         return self._t
 
     @property
-    def state(self) -> StepState:
+    def state(self) -> State:
         """A copy of the full state at :attr:`t`."""
-        S = self.S
-        return StepState(self._t, S.r, S.v, S.a, S.R, S.V, S.A, S.wk, S.wa, S.daf).copy()
+        return copy_state(self.S)
 
     # ---- stepping ---------------------------------------------------------------------------
-    def step(self, dt: float | None = None) -> StepState:
+    def step(self, dt: float | None = None) -> State:
         """Advance by ``dt`` [s] (default: the run's step :func:`choose_dt`); returns the new state.
 
         Raises :class:`SolverError` when the step fails even when sub-stepped.
@@ -231,7 +206,7 @@ class Stepper:
             self.coupling_iterations += 1
             f, jac = self.hydro.force(t, h, ta, x[0:B].copy(), x[B:2 * B].copy(), x[2 * B:3 * B].copy())
             self._set_ext(f, jac, x[B:2 * B])
-            trial = copy_dyn(self.S)
+            trial = copy_state(self.S)
             if not galpha_step(self.P, trial, t, h, self.alpha, False, True, s.newton_tol, s.max_newton, self.work,
                                self._Apres):
                 return False
