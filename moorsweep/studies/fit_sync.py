@@ -27,7 +27,7 @@ What is fitted, and how:
   ``1/2 rho D s |u| (C_D u + C_L J u)``, ``C_L = C_v cos phi``, ``C_D = C_D0 DAF + C_v,x cos(2 phi +
   theta_x)``, and the phase phi does not depend on any coefficient, so every measured quantity is
   linear in the C_v(A/D) curve's node values and in ``(a, b) = C_v,x (cos theta_x, sin theta_x)``:
-  bounded linear least squares (scipy.optimize.lsq_linear; C_v >= 0) on C_L,v (all points) and
+  bounded linear least squares (scipy.optimize.lsq_linear; 0 <= C_v <= 3, C_v,x <= C_D0: :func:`solve`) on C_L,v (all points) and
   C_D,v (the X > 0 points), each weighted by its standard error from the pooled cycle-to-cycle
   noise model of :func:`moorsweep.studies.fit_cfd2d.noise_model`;
 * the drag-amplification option (none / blevins / vandiver): the one whose mean C_D under the
@@ -37,8 +37,8 @@ The residuals of the stored set are those of the full model (C_v evaluated at th
 amplitude estimate, as in a sweep), not of the linear basis.
 
 Run ``python -m moorsweep.studies.fit_sync [--data docs] [--out docs]``: writes the package data
-moorsweep/app/data/sync_cfd24.json (the set), docs/sync_cfd24.csv (every residual) and
-docs/sync_cfd24.png; prints the set.  About 3 min on one core.
+moorsweep/app/data/sync_cfd24.json (the set), docs/sync_cfd24.md (the report), docs/sync_cfd24.csv
+(every residual) and docs/sync_cfd24.png; prints the set.  About 3 min on one core.
 """
 
 from __future__ import annotations
@@ -211,13 +211,18 @@ def design(points: list[dict], B: dict, daf: str, sig_l, sig_d):
     return np.array(rows), np.array(rhs)
 
 
-def solve(points, B, daf, sig_l, sig_d):
+def solve(points, B, daf, sig_l, sig_d, cd0: float):
+    """Bounded linear least squares: 0 <= C_v <= 3 at each node (3: twice the largest C_L rms of a
+    forced cylinder in Gopalkrishnan's data is about 1.5), |a|, |b| <= C_D0/sqrt(2) so that
+    C_v,x <= C_D0 and the drag C_D0 DAF + C_v,x cos(.) never reaches the clamp at 0 (DAF >= 1),
+    where the decomposition would stop being exact."""
     from scipy.optimize import lsq_linear
 
     M, b = design(points, B, daf, sig_l, sig_d)
     n = len(CV_NODES)
-    lo = np.concatenate([np.zeros(n), [-3.0, -3.0]])
-    hi = np.concatenate([np.full(n, 3.0), [3.0, 3.0]])
+    ab = cd0 / math.sqrt(2.0)
+    lo = np.concatenate([np.zeros(n), [-ab, -ab]])
+    hi = np.concatenate([np.full(n, 3.0), [ab, ab]])
     r = lsq_linear(M, b, bounds=(lo, hi))
     return r.x, float(np.sum((M @ r.x - b) ** 2))
 
@@ -278,7 +283,7 @@ def fit(data: dict, verbose: bool = True) -> dict:
                 for d in DAF_OPTIONS:
                     # the option's own fit to the mean drag under the cross-flow motions
                     cdm = float(np.sum([(B["H"][d]["C_D_mean"][i] - pts[i]["C_D_mean_forced"]) ** 2 for i in cross]))
-                    x, chi2 = solve(pts, B, d, sig_l, sig_d)
+                    x, chi2 = solve(pts, B, d, sig_l, sig_d, cd)
                     found.append({"f0": float(f0), "df": float(df), "daf": d, "x": x, "chi2": chi2, "cd_misfit": cdm})
                 if verbose:
                     print(f"  f0 {f0:.3f} df {df:.3f}: " + "  ".join(
@@ -396,6 +401,80 @@ def plot(rows: list[dict], png: Path) -> None:
     plt.close(fig)
 
 
+def write_md(res: dict, rows: list[dict], data: dict, path: Path) -> None:
+    """docs/sync_cfd24.md: the data, the method, the set, the residuals (from the rows of
+    :func:`write_outputs`)."""
+    cs, fx = res["set"], data["fixed"]
+    sy = cs["sync"]
+
+    def rms(key, col):
+        rr = [r[col] for r in rows if r["quantity"] == key]
+        return float(np.sqrt(np.mean(np.square(rr)))) if rr else float("nan")
+
+    L = ["# The sync model trained on the flow solver (`hydro.coefficients: cfd24`)", "",
+         "Issue 21 item 2. Written by `python -m moorsweep.studies.fit_sync` (moorsweep/studies/fit_sync.py), from the "
+         "forced-motion data of `python -m moorsweep.studies.forced_cfd --part map24` (docs/forced_crossflow24.csv, "
+         "docs/forced_combined24.csv, the D/dx-24 row of docs/forced_fixed.csv). The set is package data: "
+         "`moorsweep/app/data/sync_cfd24.json`; use it with `hydro: {model: sync, coefficients: cfd24}`. "
+         "Every residual is in docs/sync_cfd24.csv; the figure is docs/sync_cfd24.png.", "",
+         "## Data: forced motions of the 2-D flow solver at the design map's grid", "",
+         f"D = 0.534 m, U = 0.0809 m/s, ν = 1e-6 m²/s (Re 4.3e4), D/dx 24, the body moved along a prescribed path "
+         f"from a developed fixed-body flow (240 s; C_D {fx['C_D_mean']:.3f}, C_L rms {fx['C_L_rms']:.3f}, "
+         f"St {fx['St']:.3f}); 1 cycle discarded, 2 analysed. Cross-flow map: y = A sin ωt over A/D "
+         f"{', '.join(f'{a:g}' for a in sorted({p['A_over_D'] for p in data['points'] if p['kind'] == 'cross'}))} × "
+         f"f D/U {', '.join(f'{f:g}' for f in sorted({p['f_D_over_U'] for p in data['points'] if p['kind'] == 'cross'}))} "
+         f"({sum(p['kind'] == 'cross' for p in data['points'])} runs). Combined 2:1 motion: y = A sin ωt', "
+         "x = X sin(2ωt' + θ) at A/D 0.5, f D/U 0.20, X/D 0 / 0.25 / 0.5, θ every 45° "
+         f"({sum(p['kind'] == 'combined' for p in data['points'])} runs). Measured: C_L,v = 2⟨F_y ẏ⟩/(½ρU²Ds ωA) "
+         "(> 0: the flow feeds the cross-flow motion), C_D,v = 2⟨F_x ẋ⟩/(½ρU²Ds 2ωX) (the same for the in-line "
+         "motion) and the mean C_D. 2-cycle records are noisy: the pooled cycle-to-cycle s.d. is "
+         f"s = {res['noise']['C_Lv'][0]:.3f} + {res['noise']['C_Lv'][1]:.3f}|C_L,v| for C_L,v and "
+         f"s = {res['noise']['C_Dv'][0]:.3f} + {res['noise']['C_Dv'][1]:.3f}|C_D,v| for C_D,v.", "",
+         "## Method", "",
+         "The model is driven along the same paths by its own compiled kernels (`sync_phase_update`, `update_daf`, "
+         "`body_hydro`: the code a sweep runs) and analysed by the same functions, averaged over 4 start phases. "
+         "The force is ½ρDs|u|(C_D u + C_L Ju) with C_L = C_v cos φ and C_D = C_D0·DAF + C_v,x cos(2φ + θ_x); "
+         "φ does not depend on any coefficient, so for a given band (f̂0, Δf̂) and drag option every measured "
+         "quantity is linear in the C_v(A/D) nodes and in C_v,x(cos θ_x, sin θ_x) (exact, tests/test_fit_sync.py). "
+         "The fit: C_D0 = the fixed body's C_D; the drag-amplification option by the mean C_D under the cross-flow "
+         "motions; a grid over the band (f̂0 0.10–0.30, Δf̂ 0.02–0.20 in steps of 0.02, then 0.005 around the best) "
+         "with bounded linear least squares for the rest at each point, weighted by the pooled standard errors. "
+         "No free (mooring-coupled) case enters the fit: the design map judges it ([design_map.md](design_map.md)).",
+         "", "## The set", "",
+         "| field | cfd24 (this fit) | MoorDyn v2 set (the `sync` default) |", "|---|---|---|",
+         f"| hydro.cd | {cs['cd']} | 1.2 (the schema's) |",
+         f"| hydro.strouhal (drag-amplification window) | {cs['strouhal']} | 0.2 |",
+         f"| hydro.drag_amplification | {cs['drag_amplification']} | none |",
+         f"| hydro.sync.f0 | {sy['f0']} | 0.18 |", f"| hydro.sync.df | {sy['df']} | 0.08 |",
+         f"| hydro.sync.cv_curve [A/D, C_v] | {sy['cv_curve']} | [[0, 0.8]] |",
+         f"| hydro.sync.cv_inline | {sy['cv_inline']} | 0 |", f"| hydro.sync.inline_phase [rad] | {sy['inline_phase']} | 0 |",
+         "", "Drag-amplification misfit (sum of squares of the mean C_D over the cross-flow runs): "
+         + ", ".join(f"{k} {v:.3f}" for k, v in res["cd_misfit"].items()) + ".", "",
+         "## Residuals (model − CFD)", "",
+         "| quantity | points | r.m.s. residual, cfd24 | r.m.s. residual, MoorDyn set |", "|---|---|---|---|"]
+    for key in ("C_Lv", "C_Dv", "C_D_mean"):
+        n = sum(r["quantity"] == key for r in rows)
+        L.append(f"| {key} | {n} | {rms(key, 'residual'):.3f} | {rms(key, 'residual_moordyn'):.3f} |")
+    L += ["", "Cross-flow map, C_L,v: CFD / cfd24 / MoorDyn set (rows A/D, columns f D/U):", ""]
+    cr = {(r["A_over_D"], r["f_D_over_U"]): r for r in rows if r["kind"] == "cross" and r["quantity"] == "C_Lv"}
+    fs_ = sorted({k[1] for k in cr})
+    L += ["| A/D | " + " | ".join(f"{f:g}" for f in fs_) + " |", "|---|" + "---|" * len(fs_)]
+    for ad in sorted({k[0] for k in cr}):
+        L.append(f"| {ad:g} | " + " | ".join(
+            (f"{cr[ad, f]['cfd']:+.2f} / {cr[ad, f]['cfd24_set']:+.2f} / {cr[ad, f]['moordyn_set']:+.2f}"
+             if (ad, f) in cr else "–") for f in fs_) + " |")
+    L += ["", "Combined 2:1 motion (A/D 0.5, f D/U 0.20): C_L,v and C_D,v, CFD / cfd24 / MoorDyn set:", "",
+          "| X/D | θ [deg] | C_L,v | C_D,v |", "|---|---|---|---|"]
+    cb = [r for r in rows if r["kind"] == "combined"]
+    for (xd, th) in sorted({(r["X_over_D"], r["theta_deg"]) for r in cb}):
+        def cell(key):
+            rr = [r for r in cb if r["X_over_D"] == xd and r["theta_deg"] == th and r["quantity"] == key]
+            return f"{rr[0]['cfd']:+.2f} / {rr[0]['cfd24_set']:+.2f} / {rr[0]['moordyn_set']:+.2f}" if rr else "–"
+        L.append(f"| {xd:g} | {th:g} | {cell('C_Lv')} | {cell('C_Dv')} |")
+    L += ["", "![fit](sync_cfd24.png)", ""]
+    path.write_text("\n".join(L) + "\n")
+
+
 def main(argv=None) -> None:  # pragma: no cover - a command
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=Path("docs"), help="directory of the forced-motion CSVs")
@@ -405,6 +484,7 @@ def main(argv=None) -> None:  # pragma: no cover - a command
     data = load(a.data)
     res = fit(data)
     rows = write_outputs(res, data, a.out, a.set_path)
+    write_md(res, rows, data, a.out / "sync_cfd24.md")
     print(json.dumps(res["set"], indent=1))
     for key in ("C_Lv", "C_Dv", "C_D_mean"):
         rr = [r for r in rows if r["quantity"] == key]
