@@ -56,3 +56,40 @@ def test_outside_the_band_the_lift_does_no_net_work(params):
     nodrag = __import__("dataclasses").replace(sp, cd=0.0)
     r = fs.respond(nodrag, {"f_D_over_U": 0.30, "A_over_D": 0.02}, n_phases=8, skip=4.0, cycles=40)
     assert abs(r["C_Lv"]) < 0.02
+
+
+def test_stored_set_reproduces_its_residuals_and_beats_the_published_set():
+    """The package data set (moorsweep/app/data/sync_cfd24.json) is what `hydro.coefficients: cfd24`
+    loads, and run again on the stored forced-motion data it gives the stored residuals
+    (docs/sync_cfd24.csv; 1e-6: the CSV keeps 6 significant digits).  Trained on those data, it must
+    fit them better than MoorDyn's published set in C_L,v and C_D,v (r.m.s. over every point);
+    how it does on the free cases it was not fitted to is the design map's gate (docs/design_map.md)."""
+    import csv
+    import json
+    from pathlib import Path
+
+    from moorsweep.app.config import COEFFICIENT_SETS, SYNC_CFD24_PATH
+
+    root = Path(__file__).resolve().parents[1]
+    cset = {k: v for k, v in json.loads(SYNC_CFD24_PATH.read_text()).items() if not k.startswith("_")}
+    assert all(COEFFICIENT_SETS["cfd24"][k] == v for k, v in cset.items())
+    data = fs.load(root / "docs")
+    fitted = fs.evaluate(cset, data["points"])
+    pub = fs.evaluate(fs.published_set(), data["points"])
+    stored = list(csv.DictReader(open(root / "docs" / "sync_cfd24.csv")))
+    res = {"C_Lv": ([], []), "C_Dv": ([], [])}
+    i = 0
+    for p, mf, mp in zip(data["points"], fitted, pub):
+        for key in ("C_Lv", "C_Dv", "C_D_mean"):
+            cfd = p["C_D_mean_forced"] if key == "C_D_mean" else p[key]
+            if not math.isfinite(cfd):
+                continue
+            row = stored[i]
+            i += 1
+            assert row["quantity"] == key and float(row["cfd24_set"]) == pytest.approx(mf[key], rel=1e-5, abs=1e-6)
+            if key in res:
+                res[key][0].append(mf[key] - cfd)
+                res[key][1].append(mp[key] - cfd)
+    assert i == len(stored)
+    for key, (a, b) in res.items():
+        assert np.sqrt(np.mean(np.square(a))) < np.sqrt(np.mean(np.square(b))), key
