@@ -243,9 +243,10 @@ def load(data_dir: Path) -> dict:
     return {"fixed": fixed, "points": cross + comb}
 
 
-def sigmas(points) -> tuple[np.ndarray, np.ndarray]:
+def sigmas(points) -> tuple[np.ndarray, np.ndarray, dict]:
     """Standard errors of C_L,v and C_D,v: the pooled noise model s = a + b |C| over the points'
-    cycle-to-cycle s.d.s (one 2-cycle s.d. alone is too rough), divided by sqrt(cycles)."""
+    cycle-to-cycle s.d.s (one 2-cycle s.d. alone is too rough), divided by sqrt(cycles); and the
+    noise models' (a, b)."""
     cl = [p for p in points if math.isfinite(p["C_Lv_std"])]
     al, bl = noise_model(cl)
     cdp = [{"C_Lv": p["C_Dv"], "C_Lv_std": p["C_Dv_std"]} for p in points
@@ -267,37 +268,29 @@ def fit(data: dict, verbose: bool = True) -> dict:
     strouhal = st if math.isfinite(st) else 0.2
     pts = data["points"]
     sig_l, sig_d, noise = sigmas(pts)
-    cross = [i for i, p in enumerate(pts) if p["kind"] == "cross"]
-
-    def spd(st_use):
-        return {d: base_params(cd, st_use, d) for d in DAF_OPTIONS}
-
-    sp_by = spd(strouhal)
+    sp_by = {d: base_params(cd, strouhal, d) for d in DAF_OPTIONS}
     H = drag_only(sp_by, pts)
+    # the drag-amplification option: its mean C_D under the cross-flow motions against the map's
+    # (the mean drag alone: it does not depend on the band, and C_v, C_v,x barely move it)
+    cdm = {d: float(sum((H[d]["C_D_mean"][i] - p["C_D_mean_forced"]) ** 2
+                        for i, p in enumerate(pts) if p["kind"] == "cross")) for d in DAF_OPTIONS}
+    daf = min(cdm, key=cdm.get)
     found = []
 
     def scan(f0s, dfs):
         for f0 in f0s:
             for df in dfs:
-                B = basis(sp_by, f0, df, pts, H)
-                for d in DAF_OPTIONS:
-                    # the option's own fit to the mean drag under the cross-flow motions
-                    cdm = float(np.sum([(B["H"][d]["C_D_mean"][i] - pts[i]["C_D_mean_forced"]) ** 2 for i in cross]))
-                    x, chi2 = solve(pts, B, d, sig_l, sig_d, cd)
-                    found.append({"f0": float(f0), "df": float(df), "daf": d, "x": x, "chi2": chi2, "cd_misfit": cdm})
+                x, chi2 = solve(pts, basis(sp_by, f0, df, pts, H), daf, sig_l, sig_d, cd)
+                found.append({"f0": float(f0), "df": float(df), "daf": daf, "x": x, "chi2": chi2})
                 if verbose:
-                    print(f"  f0 {f0:.3f} df {df:.3f}: " + "  ".join(
-                        f"{c['daf']} chi2 {c['chi2']:.1f}" for c in found[-3:]), flush=True)
+                    print(f"  f0 {f0:.3f} df {df:.3f} ({daf}): chi2 {chi2:.1f}", flush=True)
 
     scan(COARSE_F0, COARSE_DF)
-    # the drag-amplification option: best mean drag (same for every band: the band barely moves it)
-    cdm = {d: min(c["cd_misfit"] for c in found if c["daf"] == d) for d in DAF_OPTIONS}
-    daf = min(cdm, key=cdm.get)
-    coarse = min((c for c in found if c["daf"] == daf), key=lambda c: c["chi2"])
+    coarse = min(found, key=lambda c: c["chi2"])
     f0s = np.round(np.arange(coarse["f0"] - 0.015, coarse["f0"] + 0.0151, 0.005), 4)
     dfs = np.round(np.arange(max(0.005, coarse["df"] - 0.015), coarse["df"] + 0.0151, 0.005), 4)
     scan(f0s, dfs)
-    best = min((c for c in found if c["daf"] == daf), key=lambda c: c["chi2"])
+    best = min(found, key=lambda c: c["chi2"])
     x = best["x"]
     a, b = float(x[-2]), float(x[-1])
     cset = {"cd": round(cd, 3), "strouhal": round(strouhal, 3), "drag_amplification": daf,
