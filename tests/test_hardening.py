@@ -157,12 +157,11 @@ def test_app_hash_covers_every_module_a_job_runs():
     assert "app/config.py" in files and "app/jobs.py" in files
     assert files <= set(identity.APP_MODULES) | set(identity.NOT_NUMBERS), files
     with tempfile.TemporaryDirectory() as tmp:
-        present = [n for n in identity.APP_MODULES if (identity.PACKAGE / n).is_file()]
-        for name in present:
+        for name in identity.APP_MODULES:
             (Path(tmp) / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(identity.PACKAGE / name, Path(tmp) / name)
         assert identity.app_hash(Path(tmp)) == identity.app_hash()
-        for name in present:
+        for name in identity.APP_MODULES:
             f = Path(tmp) / name
             f.write_bytes(f.read_bytes() + b"\n# edited\n")
             identity._CACHE.pop(Path(tmp), None)

@@ -451,8 +451,7 @@ COEFFICIENT_SETS = {name: _load_set(DATA_DIR / "coefficient_sets.json", name)
 # fixed body's C_D and St, the drag amplification, and hydro.sync (band, C_v(A/D), in-line force);
 # the wake oscillators as in the calibrated set.  `python -m moorsweep.studies.fit_sync`
 # (docs/sync_cfd24.md, docs/sync_cfd24.csv)
-if SYNC_CFD24_PATH.is_file():
-    COEFFICIENT_SETS["cfd24"] = {**COEFFICIENT_SETS["calibrated"], **_load_set(SYNC_CFD24_PATH)}
+COEFFICIENT_SETS["cfd24"] = {**COEFFICIENT_SETS["calibrated"], **_load_set(SYNC_CFD24_PATH)}
 
 
 class Hydro(Strict):
@@ -464,8 +463,8 @@ class Hydro(Strict):
         "flow solver moorsweep.cfd at D/dx 16, fitted to its forced-motion data, docs/cfd2d.md; also sets cd, "
         "strouhal and drag_amplification), cfd24 (for hydro.model sync: hydro.sync fitted to the flow solver's "
         "forced-motion data at D/dx 24, the design map's grid, docs/sync_cfd24.md; also sets cd, strouhal and "
-        "drag_amplification; the wake oscillators keep the calibrated set's values).  Fields a case file gives explicitly (under cross_flow/in_line, or cd, "
-        "strouhal, drag_amplification) override the set.")
+        "drag_amplification; the wake oscillators keep the calibrated set's values).  Fields a case file gives "
+        "explicitly (under cross_flow/in_line/sync, or cd, strouhal, drag_amplification) override the set.")
 
     @model_validator(mode="before")
     @classmethod
@@ -475,9 +474,6 @@ class Hydro(Strict):
         name = data.get("coefficients", "calibrated")
         preset = COEFFICIENT_SETS.get(name)
         if preset is None:
-            if name == "cfd24":  # a build without the package data
-                raise ValueError(f"coefficient set cfd24: {SYNC_CFD24_PATH} is missing (python -m "
-                                 "moorsweep.studies.fit_sync writes it)")
             return data  # the Literal check reports the bad name
         data = dict(data)
         for section, vals in preset.items():

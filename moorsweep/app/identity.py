@@ -44,7 +44,6 @@ def app_hash(package: Path | None = None) -> str:
     if root not in _CACHE:
         h = hashlib.sha256()
         for name in APP_MODULES:
-            f = root / name
-            h.update(name.encode() + b"\0" + (f.read_bytes() if f.is_file() else b"(absent)") + b"\0")
+            h.update(name.encode() + b"\0" + (root / name).read_bytes() + b"\0")
         _CACHE[root] = h.hexdigest()[:16]
     return _CACHE[root]

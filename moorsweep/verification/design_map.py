@@ -197,8 +197,8 @@ def main(argv=None) -> None:  # pragma: no cover - a command
                     "its cases are added to the table (a case already there is replaced)")
     ap.add_argument("--table", type=Path, default=TABLE)
     ap.add_argument("--gate", nargs="*", metavar="MODEL", help="judge these fast models against the map "
-                    "(MODEL or MODEL:SET with SET a hydro.coefficients set, e.g. sync:cfd24; default: wake2dof, sync and, "
-                    "when fitted, sync:cfd24)")
+                    "(MODEL or MODEL:SET with SET a hydro.coefficients set, e.g. sync:cfd24; default: wake2dof sync "
+                    "sync:cfd24)")
     args = ap.parse_args(argv)
     if args.results is not None:
         import pandas as pd
@@ -212,10 +212,7 @@ def main(argv=None) -> None:  # pragma: no cover - a command
         df.to_csv(args.table, index=False, float_format="%.5g")
         print(f"{args.table}: {len(df)} rows ({int((df['status'] == 'ok').sum())} ok)")
     if args.gate is not None:
-        from moorsweep.app.config import COEFFICIENT_SETS
-
-        default = ["wake2dof", "sync"] + (["sync:cfd24"] if "cfd24" in COEFFICIENT_SETS else [])
-        print(_report(args.gate or default))
+        print(_report(args.gate or ["wake2dof", "sync", "sync:cfd24"]))
 
 
 if __name__ == "__main__":  # pragma: no cover

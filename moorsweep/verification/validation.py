@@ -647,11 +647,8 @@ def design_map_rows() -> list[Row]:
     spread, _ = dm.period_spread(df)
     rows: list[Row] = []
     src = "CFD-coupled design map, D/dx 24, 700 s (verification/data: paper_cfd.csv cfd-dx24, design_map_cfd.csv)"
-    from moorsweep.app.config import COEFFICIENT_SETS
-
-    models = [("wake2dof", None, "wake2dof, calibrated (default)"), ("sync", None, "sync, MoorDyn set")]
-    if "cfd24" in COEFFICIENT_SETS:  # trained on the forced-motion CFD, judged here on the free cases
-        models.append(("sync", "cfd24", "sync, cfd24 set"))
+    models = [("wake2dof", None, "wake2dof, calibrated (default)"), ("sync", None, "sync, MoorDyn set"),
+              ("sync", "cfd24", "sync, cfd24 set")]  # cfd24: trained on forced-motion CFD, judged on free cases
     for model, cset, name in models:
         per, t = dm.judge(df, model, {"hydro.coefficients": cset} if cset else None)
         for c in per:
