@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     wall("smoke", "1")  # warm the numba cache of this install (not timed)
     rows = [measure(c, a.repeat) for c in SMALL]
     if not a.skip_regime:
-        rows.append(measure("regime", 1))
+        rows.append(measure("regime", a.repeat))
     print(f"cores: {os.cpu_count()}")
     print("| sweep | default -j [s] | -j 1 [s] | -j 1 / default | spread of repeats |")
     print("|---|---|---|---|---|")
