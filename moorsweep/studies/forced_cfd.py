@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import shutil
 import time
 from pathlib import Path
@@ -264,10 +263,15 @@ def developed_flow(cells_per_d: int, work: Path, table: Path, t_end: float = FIX
     return path, row["C_D_mean"]
 
 
-def forced_run(cells_per_d: int, developed: Path, axis: str, amp: float, freq: float, duration: float,
+def harmonic(axis: str, amp: float, freq: float) -> dict:
+    """``axis`` = A sin(2 pi f t - pi/2): the body starts at rest (no velocity jump)."""
+    return {"kind": "harmonic", "axis": axis, "amplitude": amp, "frequency": freq, "phase": -0.5 * math.pi}
+
+
+def forced_run(cells_per_d: int, developed: Path, motion: dict, duration: float,
                work: Path, tag: str) -> tuple[dict, float, int]:
-    """Harmonic ``axis`` motion from the developed fixed flow (run_forced resumes from a copy of
-    it).  Returns (history, wall [s], solver steps)."""
+    """The prescribed ``motion`` (moorsweep.cfd.forced) from the developed fixed flow (run_forced
+    resumes from a copy of it).  Returns (history, wall [s], solver steps)."""
     from moorsweep.cfd.forced import run_forced
     from moorsweep.cfd.solver import FlowSolver
 
@@ -275,7 +279,6 @@ def forced_run(cells_per_d: int, developed: Path, axis: str, amp: float, freq: f
     if not ck.exists():
         shutil.copyfile(developed, ck)
     steps0 = FlowSolver.load(ck).steps
-    motion = {"kind": "harmonic", "axis": axis, "amplitude": amp, "frequency": freq, "phase": -0.5 * math.pi}
     w0 = time.perf_counter()
     h = run_forced(settings(cells_per_d), motion, duration, diameter=D, span=SPAN, current=U, dt=DT_OUT,
                    checkpoint_path=str(ck), return_solver=True)
@@ -306,7 +309,7 @@ def mooring_rows() -> dict:
 def inline_case(period, amp, cpd, developed, cd_fixed, moor, work, table, cycles, skip=1.0):
     freq = 1.0 / period
     w = 2.0 * math.pi * freq
-    h, wall, steps = forced_run(cpd, developed, "x", amp, freq, (skip + cycles) * period, work,
+    h, wall, steps = forced_run(cpd, developed, harmonic("x", amp, freq), (skip + cycles) * period, work,
                                 f"x_T{period:g}_A{amp:g}_c{cpd}")
     t = h["t"]
     m = whole_cycles(t, period, skip, cycles)
@@ -339,7 +342,7 @@ def cross_case(fstar, ad, cpd, developed, work, table, cycles, skip=1.0):
     period = 1.0 / freq
     w = 2.0 * math.pi * freq
     amp = ad * D
-    h, wall, steps = forced_run(cpd, developed, "y", amp, freq, (skip + cycles) * period, work,
+    h, wall, steps = forced_run(cpd, developed, harmonic("y", amp, freq), (skip + cycles) * period, work,
                                 f"y_f{fstar:g}_A{ad:g}_c{cpd}")
     t = h["t"]
     m = whole_cycles(t, period, skip, cycles)
@@ -363,7 +366,7 @@ def combined_motion(fstar: float, ad: float, xd: float, theta_deg: float) -> dic
     """The 2:1 motion ``y = A sin(w t')``, ``x = X sin(2 w t' + theta)`` with ``t' = t - T/4`` (the body
     starts at y = -A at rest across the flow, like the cross-flow runs), as a ``sum`` motion."""
     freq = fstar * U / D
-    y = {"kind": "harmonic", "axis": "y", "amplitude": ad * D, "frequency": freq, "phase": -0.5 * math.pi}
+    y = harmonic("y", ad * D, freq)
     if xd == 0:
         return {"kind": "sum", "components": [y]}
     x = {"kind": "harmonic", "axis": "x", "amplitude": xd * D, "frequency": 2.0 * freq,
@@ -375,25 +378,12 @@ def combined_case(fstar, ad, xd, theta_deg, cpd, developed, work, table, cycles,
     """One combined in-line + cross-flow forced run: C_L,v of y as in :func:`cross_case`, and the
     in-line counterpart C_D,v = 2 <F_x x'> / (1/2 rho U^2 D span 2w X) (> 0: the flow feeds the in-line
     motion), both over whole y cycles (= whole x cycles)."""
-    from moorsweep.cfd.forced import run_forced
-    from moorsweep.cfd.solver import FlowSolver
-
     freq = fstar * U / D
     period = 1.0 / freq
     w = 2.0 * math.pi * freq
     amp, xamp = ad * D, xd * D
-    tag = f"xy_f{fstar:g}_A{ad:g}_X{xd:g}_th{theta_deg:g}_c{cpd}"
-    ck = work / f"case_{tag}.npz"
-    if not ck.exists():
-        shutil.copyfile(developed, ck)
-    steps0 = FlowSolver.load(ck).steps
-    w0 = time.perf_counter()
-    h = run_forced(settings(cpd), combined_motion(fstar, ad, xd, theta_deg), (skip + cycles) * period,
-                   diameter=D, span=SPAN, current=U, dt=DT_OUT, checkpoint_path=str(ck), return_solver=True)
-    wall = time.perf_counter() - w0
-    steps = h.pop("solver").steps - steps0
-    np.savez(work / f"case_{tag}_history.npz", **h)
-    ck.unlink()
+    h, wall, steps = forced_run(cpd, developed, combined_motion(fstar, ad, xd, theta_deg), (skip + cycles) * period,
+                                work, f"xy_f{fstar:g}_A{ad:g}_X{xd:g}_th{theta_deg:g}_c{cpd}")
     t = h["t"]
     m = whole_cycles(t, period, skip, cycles)
     ay = -w * w * h["y"]
