@@ -94,16 +94,14 @@ class State(NamedTuple):
         return State(*(np.array(x, copy=True) for x in self))
 
 
-def rest_state(r: np.ndarray, R, wk=None, daf=None) -> State:
-    """A :class:`State` at rest: nodes ``r``, body at ``R``, the wake ``wk`` (default 0) and the
-    memory ``daf`` (default: nothing yet, factor 1: no drag amplification, C_v = 0)."""
+def rest_state(r: np.ndarray, R) -> State:
+    """A :class:`State` at rest: nodes ``r``, body at ``R``, no wake, the memory empty (factor 1:
+    no drag amplification, C_v = 0)."""
     r = np.array(r, dtype=float)
-    if daf is None:
-        daf = np.zeros(N_DAF)
-        daf[DAF_FACTOR] = 1.0
+    daf = np.zeros(N_DAF)
+    daf[DAF_FACTOR] = 1.0
     return State(r, np.zeros_like(r), np.zeros_like(r), np.array(R, dtype=float), np.zeros(BODY_DOF),
-                 np.zeros(BODY_DOF), np.zeros(2 * N_WAKE_ACC) if wk is None else np.array(wk, dtype=float),
-                 np.zeros(N_WAKE_ACC), np.array(daf, dtype=float))
+                 np.zeros(BODY_DOF), np.zeros(2 * N_WAKE_ACC), np.zeros(N_WAKE_ACC), daf)
 
 # rows of Params.line (the per-line properties of the compiled kernels): unstretched length
 # [m], mass per length [kg/m], diameter [m], EA [N], internal damping BA [N s], normal and

@@ -311,9 +311,14 @@ def evaluate(cset: dict, pts: list[dict]) -> list[dict]:
 
 
 def published_set() -> dict:
-    """MoorDyn v2's published band and coefficient (hydro.sync defaults) with this model's defaults."""
-    return {"cd": 1.2, "strouhal": 0.2, "drag_amplification": "none",
-            "sync": {"f0": 0.18, "df": 0.08, "cv_curve": [[0.0, 0.8]], "cv_inline": 0.0, "inline_phase": 0.0}}
+    """MoorDyn v2's published band and coefficient: the schema's defaults of hydro.cd, strouhal,
+    drag_amplification and hydro.sync (moorsweep.app.config)."""
+    from moorsweep.app.config import Hydro
+
+    h = Hydro(model="sync")
+    return {"cd": h.cd, "strouhal": h.strouhal, "drag_amplification": h.drag_amplification,
+            "sync": {"f0": h.sync.f0, "df": h.sync.df, "cv_curve": [list(x) for x in h.sync.cv_curve],
+                     "cv_inline": h.sync.cv_inline, "inline_phase": h.sync.inline_phase}}
 
 
 def write_outputs(res: dict, data: dict, out: Path, set_path: Path = SET_PATH) -> list[dict]:
