@@ -51,8 +51,10 @@ _CACHE = True
 # array view and no call that LLVM does not inline (line_forces, body_hydro, body_totals,
 # block_thomas, solve4, wake_rhs are free of them; check with ``inspect_llvm()`` and count
 # ``NRT_incref``).  Hence Params keeps its per-line properties in one array and block_thomas
-# allocates nothing: about 140 increments per time step on the paper case, as before the split
-# (NUMBA_DEBUG_NRT=1 prints each one).
+# allocates nothing: about 145 increments per time step on the paper case (139 before the water
+# and the body became data; ``python benchmarks/refcounts.py`` counts them with NUMBA_DEBUG_NRT=1,
+# which prints each one).  The same holds for a function inlined by LLVM: the water's functions
+# (kernels.current_at, current_profile) read every field of P before any branch for that reason.
 
 # status codes returned by the compiled loops
 OK, NAN, STRAIN, NEWTON = 0, 1, 2, 3

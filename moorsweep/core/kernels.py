@@ -63,14 +63,15 @@ SEABED_RAMP = 1.0e-3  # penetration over which the seabed damping fades in [m] (
 
 # the water (moorsweep.core.model: one definition, plain Python there, compiled here): the
 # current's speed at time t (ramp and tide), its profile factor at height y, and their product.
-# Inlined into their callers at numba's IR level (inline="always"): a call that LLVM does not
-# inline passes every array of P with its reference counts, and line_forces asks for the profile
-# at every node (see the note on counts in moorsweep.core.integrate).
-current_at = njit(cache=_CACHE, error_model="numpy", inline="always")(_model.current_speed)
-current_profile = njit(cache=_CACHE, error_model="numpy", inline="always")(_model.current_profile)
+# Plain compiled functions that LLVM inlines; each reads every field of P it needs before its
+# first branch, so numba prunes all their reference counts (line_forces asks for the profile at
+# every node: see the note on counts in moorsweep.core.integrate).  inline="always" (numba's IR
+# level) would copy P, and the copy costs an increment of every array of P per call.
+current_at = njit(cache=_CACHE, error_model="numpy")(_model.current_speed)
+current_profile = njit(cache=_CACHE, error_model="numpy")(_model.current_profile)
 
 
-@njit(cache=_CACHE, error_model="numpy", inline="always")
+@njit(cache=_CACHE, error_model="numpy")
 def water_velocity(P, x, y, t):
     """Water velocity along +x [m/s] at (x, y) [m], time t [s]: ``model.water_velocity``
     compiled (written out here because a compiled function can only call compiled ones)."""
@@ -449,10 +450,11 @@ def wake_rhs(P, R, wk, t):
     Returns (Gq, Gp, dGq/dq, dGq/dq', dGp/dp, dGp/dp') where q'' = Gq + (A_y/D) Y'' and
     p'' = Gp + (A_x/D) X''.  Zero when the model has no wake.
     """
+    x, y = R[0], R[1]  # the arrays read before the early return: their counts are pruned then
+    q, qd, p, pd = wk[0], wk[1], wk[2], wk[3]
     if P.hydro_model != HM_WAKE2DOF:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    om = 2.0 * np.pi * P.strouhal * abs(water_velocity(P, R[0], R[1], t)) / P.body_d
-    q, qd, p, pd = wk[0], wk[1], wk[2], wk[3]
+    om = 2.0 * np.pi * P.strouhal * abs(water_velocity(P, x, y, t)) / P.body_d
     ey = P.eps_y
     gq = -ey * om * (q * q - 1.0) * qd - om * om * q
     dq = -2.0 * ey * om * q * qd - om * om

@@ -503,13 +503,17 @@ def current_speed(P: Params, t: float) -> float:
     compiled, so the compiled dynamics, the statics and the Python-side providers (the CFD
     inflow, :class:`moorsweep.core.hydro.MorisonProvider`) share one definition.  A steady
     current (``tide_amp == 0``) skips the tide, so its values are those of the uniform-current
-    code before the tide existed, bit for bit."""
+    code before the tide existed, bit for bit.  Every field is read before the first branch (the
+    reference counts: see :func:`current_profile`)."""
     u = P.current
     ramp = P.current_ramp
+    amp = P.tide_amp
+    omega = P.tide_omega
+    phase = P.tide_phase
     if ramp > 0.0 and t < ramp:
         u = u * max(t, 0.0) / ramp
-    if P.tide_amp != 0.0:
-        u = u * (1.0 + P.tide_amp * np.sin(P.tide_omega * t + P.tide_phase))
+    if amp != 0.0:
+        u = u * (1.0 + amp * np.sin(omega * t + phase))
     return u
 
 
@@ -519,20 +523,19 @@ def current_profile(P: Params, y: float) -> float:
     interpolation).
 
     Written as a loop over scalars, as np.interp computes it (``slope (y - y_j) + f_j``), not as
-    ``np.interp(y, P.shape[0], P.shape[1])``: the row views and the early return made numba keep
-    the reference counts of every array of ``P`` in ``line_forces``, which calls this for each
-    node (the paper case ran 30 % slower at N = 80; moorsweep.core.integrate's note on counts)."""
+    ``np.interp(y, P.shape[0], P.shape[1])``, and with ``P`` read once before any branch and no
+    early exit: row views, an early return or a field of ``P`` first read inside a branch make
+    numba keep the reference counts of every array of ``P`` in ``line_forces``, which calls this
+    for each node (moorsweep.core.integrate's note on counts).  A height on a point y_j gives
+    f_j exactly."""
     s = P.shape
     n = s.shape[1]
     f = s[1, 0]
-    if n > 1:
-        if y >= s[0, n - 1]:
-            f = s[1, n - 1]
-        elif y > s[0, 0]:
-            for j in range(1, n):
-                if y < s[0, j]:
-                    f = (s[1, j] - s[1, j - 1]) / (s[0, j] - s[0, j - 1]) * (y - s[0, j - 1]) + s[1, j - 1]
-                    break
+    for j in range(1, n):
+        if y >= s[0, j]:
+            f = s[1, j]
+        elif y > s[0, j - 1]:
+            f = (s[1, j] - s[1, j - 1]) / (s[0, j] - s[0, j - 1]) * (y - s[0, j - 1]) + s[1, j - 1]
     return f
 
 
