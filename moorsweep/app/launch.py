@@ -170,10 +170,55 @@ def cached_rows(plan: Plan, out_root: Path, reuse_stale: bool = False) -> tuple[
     return rows, {cid: st for cid, st in states.items() if st in REASONS}
 
 
-def warm_up() -> None:
-    """Compile (or load) the implicit path's numba kernels here with a tiny run (~0.1 s when cached).
+# the files whose compiled functions numba caches, stamped (path, mtime, size) in its index files
+_COMPILED_SOURCES = ("core/model.py", "core/kernels.py", "core/integrate.py")
 
-    Without it every loky worker of a first run compiles the same kernels at the same time.
+
+def _warm_marker(pkg: Path | None = None) -> Path | None:
+    """The file in this install's numba cache folder that says :func:`warm_up` has filled it for
+    these sources, on this host, with this Python and numba; None without a cache folder.
+
+    Its name hashes what numba itself checks before it loads a cached function: the source files'
+    paths, modification times and sizes (numba's index stamp), the numba and Python versions, and
+    the host (a cache folder shared by cluster nodes of other CPUs is compiled per node).  ``pkg``:
+    the package folder (default: this one's)."""
+    import hashlib
+    import socket
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+
+    cache = os.environ.get("NUMBA_CACHE_DIR")
+    if not cache:
+        return None
+    pkg = Path(__file__).resolve().parent.parent if pkg is None else Path(pkg)
+    h = hashlib.sha256()
+    try:
+        numba_version = version("numba")
+    except PackageNotFoundError:  # pragma: no cover - numba is a dependency
+        numba_version = "?"
+    h.update(f"{numba_version}\0{sys.version}\0{socket.gethostname()}\0".encode())
+    for name in _COMPILED_SOURCES:
+        f = pkg / name
+        st = f.stat()
+        h.update(f"{f}\0{st.st_mtime_ns}\0{st.st_size}\0".encode())
+    return Path(cache) / f"warm-{h.hexdigest()[:16]}"
+
+
+def cache_is_warm() -> bool:
+    """Whether :func:`warm_up` already ran to the end for this install's sources (its marker is in
+    the numba cache folder): the kernels then load from the cache, and a parallel run skips it."""
+    marker = _warm_marker()
+    return marker is not None and marker.is_file()
+
+
+def warm_up() -> None:
+    """Compile (or load) the implicit path's numba kernels here with a tiny run (~1 s when cached,
+    imports included), then leave the marker of :func:`cache_is_warm`.
+
+    Without it every loky worker of a first run compiles the same kernels at the same time.  Once
+    the marker is there a parallel run skips this step (issue 20 item 5: it was 1 s of the 100-case
+    regime map's start, while both cores waited).  A cache emptied by hand goes with its marker; a
+    function the workers then find missing is compiled by each of them, as before this step existed.
     """
     from dataclasses import replace
 
@@ -181,6 +226,13 @@ def warm_up() -> None:
 
     case = Case()
     simulate(case.to_params(), replace(case.to_settings(), duration=0.5, output_dt=0.05, snapshot_dt=0.5))
+    marker = _warm_marker()
+    if marker is not None:
+        try:
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.touch()
+        except OSError:  # a read-only cache: warm up again next time
+            pass
 
 
 def _run_job(*args, main_pid: int | None = None, **kw):
@@ -227,7 +279,7 @@ def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: b
     from joblib.externals.loky.process_executor import BrokenProcessPool
 
     by_id = {j.case_id: j for j in jobs}
-    if len(jobs) > 1 and n_jobs > 1:
+    if len(jobs) > 1 and n_jobs > 1 and not cache_is_warm():
         warm_up()  # compile once here; the workers then load the on-disk cache instead of compiling
     remaining, last = list(jobs), None
     end = object()
