@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import pytest
+
 from moorsweep.app import launch
 
 
@@ -79,3 +81,23 @@ def test_a_cold_cache_is_warmed_before_the_workers_start(tmp_path, monkeypatch):
     calls.clear()
     launch.run_plan(plan, tmp_path / "out1", n_jobs=1)  # one worker: this process, no warm-up step
     assert calls == []
+
+
+def test_release_workers_ends_the_idle_workers_of_a_parallel_run(tmp_path):
+    """The command line ends its idle loky workers before it exits (issue 20 item 5: their orderly
+    shutdown was 0.4 s of every parallel run's end); their jobs have all returned by then."""
+    from joblib.externals.loky import get_reusable_executor
+
+    from moorsweep.app.sweep import load_plan
+
+    plan = load_plan("smoke")
+    summary = launch.run_plan(plan, tmp_path / "out", n_jobs=2)
+    assert (summary["status"] == "ok").all()
+    pids = list(get_reusable_executor(reuse=True)._processes)  # the workers joblib keeps for reuse
+    assert pids
+    launch.release_workers()
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    again = launch.run_plan(plan, tmp_path / "out2", n_jobs=2)  # a later run starts new ones
+    assert (again["status"] == "ok").all()

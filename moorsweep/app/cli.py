@@ -377,6 +377,9 @@ def run(
         if poller is not None:
             poller.join()
         bar.stop()
+        from moorsweep.app.launch import release_workers
+
+        release_workers()  # this process exits next: its idle workers need no orderly shutdown
     _report(plan, out_dir, summary[["case_id", "status", "error"]].to_dict("records"), ran, why)
 
 

@@ -132,8 +132,6 @@ def run_plan(plan: Plan, out_root: Path, n_jobs: int = -1, force: bool = False,
             if on_result is not None:
                 on_result(job, row)
 
-        from moorsweep.app.tables import assemble
-
         try:
             if unique and backend == "dask":
                 _run_dask(client, unique, out_root, meta, force, emit)
@@ -141,10 +139,14 @@ def run_plan(plan: Plan, out_root: Path, n_jobs: int = -1, force: bool = False,
                 _run_loky(unique, out_root, meta, n_jobs, force, emit)
         except BaseException:  # interrupted, or the results folder cannot be written: tables of what finished,
             try:               # but what the user must see is the interrupt or the first error (issue 22 item 10)
+                from moorsweep.app.tables import assemble
+
                 assemble(plan, out_root, meta)
             except Exception:  # noqa: BLE001 - a second failure (the same full disk) must not mask the first
                 pass
             raise
+        from moorsweep.app.tables import assemble
+
         summary = assemble(plan, out_root, meta)
     return summary
 
@@ -271,14 +273,41 @@ def _job_args(j: Job, out_root: Path, meta: dict, force: bool) -> tuple:
     return (j.case.model_dump(mode="json"), j.case_id, str(out_root / JOBS_DIR / j.case_id), meta, not force)
 
 
+_POOL_STARTED = False  # this process has run jobs on loky workers (which joblib keeps for reuse)
+
+
+def release_workers() -> None:
+    """End the idle loky workers of this process now, without their interpreter's shutdown.
+
+    joblib keeps its workers for the next parallel call (the Python API reuses them); a process
+    about to exit (the command line, after its report) otherwise waits for each to shut down its
+    interpreter: 0.4 s of the 100-case regime map's 17 s on the 2-core machine (issue 20 item 5).
+    Every job has returned by then (its files renamed into place), so killing the workers loses
+    nothing.  ``get_reusable_executor(reuse=True)`` returns the executor joblib made, whatever its
+    arguments; a no-op when this process never started one.
+    """
+    if not _POOL_STARTED:
+        return
+    from joblib.externals.loky import get_reusable_executor
+
+    get_reusable_executor(reuse=True).shutdown(wait=True, kill_workers=True)
+
+
 def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: bool,
               emit: Callable[[Job, dict], None]) -> None:
     """joblib (loky).  A worker process that dies (OOM, segfault) breaks the pool: the jobs not
     finished get one more round in a fresh pool, then are recorded as failed."""
+    global _POOL_STARTED
     from joblib import Parallel, delayed, parallel_config
     from joblib.externals.loky.process_executor import BrokenProcessPool
 
     by_id = {j.case_id: j for j in jobs}
+    if len(jobs) > 1 and n_jobs > 1:
+        # the table writer's imports (pandas, pyarrow: 0.4 s) while the workers start, not after them
+        import threading
+        from importlib import import_module
+
+        threading.Thread(target=import_module, args=("moorsweep.app.tables",), daemon=True).start()
     if len(jobs) > 1 and n_jobs > 1 and not cache_is_warm():
         warm_up()  # compile once here; the workers then load the on-disk cache instead of compiling
     remaining, last = list(jobs), None
@@ -291,6 +320,8 @@ def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: b
             tasks = [delayed(_run_job)(*_job_args(j, out_root, meta, force), main_pid=os.getpid()) for j in remaining]
             with parallel_config(backend="loky", inner_max_num_threads=1):
                 n = 1 if len(remaining) == 1 else n_jobs
+                if n > 1:
+                    _POOL_STARTED = True
                 # n > 1: this process only waits on the workers while in next(); a signal raises there at
                 # once and joblib ends the workers (its abort).  n == 1: the jobs run here, in next(), and
                 # the signal is taken at their safe points (interrupts.check)
