@@ -200,3 +200,18 @@ def test_sigint_inside_numbas_boxing_of_a_step_does_not_crash(tmp_path):
     assert "Segmentation fault" not in res.stderr and "interrupted (SIGINT)" in res.stderr, res.stderr
     jd = next((out / JOBS_DIR).glob("*"))
     assert not (jd / "status.json").exists() and checkpoints.intact(jd / checkpoints.CHECKPOINT)
+
+
+def test_a_signal_of_an_ended_run_does_not_stop_a_later_api_run(tmp_path):
+    """A signal recorded inside a command's deferred() is that run's; once it has ended, a run of the
+    Python API in the same process (no handler installed) is not stopped by it."""
+    from moorsweep.app.launch import run_plan
+    from moorsweep.app.sweep import load_plan
+
+    with interrupts.deferred():
+        signal.raise_signal(signal.SIGTERM)  # recorded
+        assert interrupts.pending() == ("SIGTERM", 143)
+    assert interrupts.pending() is None
+    interrupts.check()  # a no-op outside deferred()
+    summary = run_plan(load_plan("smoke"), tmp_path / "out", n_jobs=1)
+    assert (summary["status"] == "ok").all()

@@ -71,14 +71,16 @@ def _on_signal(signum, frame) -> None:
 
 
 def pending() -> tuple[str, int] | None:
-    """(signal name, exit code) of the signal received, or None."""
-    return _STATE.pending
+    """(signal name, exit code) of the signal received, or None; None outside :func:`deferred`
+    (no handler is installed there: a signal recorded by a run that has ended, e.g. a command line
+    run inside a Python session, must not stop a later run of the Python API)."""
+    return _STATE.pending if _STATE.installed else None
 
 
 def check() -> None:
     """Raise :class:`Interrupted` if a signal was received (a safe point).  Costs an attribute
     read: called every CFD step.  A no-op where :func:`deferred` is not active (a worker process)."""
-    if _STATE.pending is not None:
+    if _STATE.installed and _STATE.pending is not None:
         raise Interrupted(*_STATE.pending)
 
 
