@@ -308,8 +308,8 @@ def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: b
         from importlib import import_module
 
         threading.Thread(target=import_module, args=("moorsweep.app.tables",), daemon=True).start()
-    if len(jobs) > 1 and n_jobs > 1 and not cache_is_warm():
-        warm_up()  # compile once here; the workers then load the on-disk cache instead of compiling
+        if not cache_is_warm():
+            warm_up()  # compile once here; the workers then load the on-disk cache instead of compiling
     remaining, last = list(jobs), None
     end = object()
     for _round in range(2):
