@@ -250,8 +250,6 @@ def run_job(case_data: dict, case_id: str, job_dir: str, meta: dict, skip_if_com
 
 
 def _compute_job(case_data: dict, case_id: str, job_dir: Path, meta: dict) -> dict:
-    import pandas as pd
-
     from moorsweep.core.metrics import internal_resonance, response_metrics
     from moorsweep.core.simulate import simulate
 
@@ -296,19 +294,18 @@ def _compute_job(case_data: dict, case_id: str, job_dir: Path, meta: dict) -> di
             n_steps = max(1, int(round(s.duration / res.dt)))
             row["coupling_iterations_per_step"] = res.info["coupling_iterations"] / n_steps
         row.update(extra)
-        ts = pd.DataFrame({TIMESERIES_COLUMNS[k]: v for k, v in ser.items()})
-        for li in range(p.n_lines):
-            ts[FAIRLEAD_TENSION.column.format(line=li + 1)] = res.fairlead_tension[:, li]
-        ts.insert(0, "case_id", case_id)
+        # the products as column mappings, written without pandas (a worker never imports it)
+        ts = {"case_id": case_id, **{TIMESERIES_COLUMNS[k]: v for k, v in ser.items()},
+              **{FAIRLEAD_TENSION.column.format(line=li + 1): res.fairlead_tension[:, li] for li in range(p.n_lines)}}
         nsn, nl, nn = res.snapshot_tension.shape
-        cab = pd.DataFrame({"case_id": case_id, **dict(zip((q.column for q in CABLES), (
+        cab = {"case_id": case_id, **dict(zip((q.column for q in CABLES), (
             np.repeat(res.snapshot_t, nl * nn),
             np.tile(np.repeat(np.arange(1, nl + 1), nn), nsn),
             np.tile(np.arange(nn), nsn * nl),
             res.snapshot_r[..., 0].ravel(),
             res.snapshot_r[..., 1].ravel(),
             res.snapshot_tension.ravel(),
-        )))})
+        )))}
         jm = dict(meta, case_id=case_id)
         write_parquet(job_dir / "timeseries.parquet", ts, jm)
         write_parquet(job_dir / "cables.parquet", cab, jm)

@@ -14,8 +14,8 @@ import yaml
 
 from moorsweep.app.sweep import Plan
 from moorsweep.app.workspace import (
-    COMPLETE, JOBS_DIR, STALE, _atomic, _digest, _jsonable, _read_row, _remove_stale_tmp, provenance, sweep_fingerprint, write_json,
-    job_lock, job_state, write_parquet, write_text,
+    COMPLETE, JOBS_DIR, STALE, _atomic, _digest, _jsonable, _read_row, _remove_stale_tmp, dictionary_columns, provenance,
+    sweep_fingerprint, write_json, job_lock, job_state, write_parquet, write_text,
 )
 from moorsweep.core.metrics import METRIC_KEYS, RESONANCE_KEYS, internal_resonance
 
@@ -136,7 +136,7 @@ def concat_parquet(files: list[Path], path: Path, meta: dict, batch_rows: int = 
     schema = pa.schema(list(fields.values()), metadata=md)
 
     def write(tmp: Path) -> None:
-        with pq.ParquetWriter(tmp, schema) as w:
+        with pq.ParquetWriter(tmp, schema, use_dictionary=dictionary_columns(schema)) as w:
             batch, n = [], 0
             for f in files:
                 t = pq.read_table(f)

@@ -50,7 +50,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -136,22 +136,48 @@ def write_json(path: Path, obj) -> None:
     write_text(path, json.dumps(_jsonable(obj), indent=1))
 
 
-def write_parquet(path: Path, df, meta: dict) -> None:
-    """Write a parquet table atomically with ``meta`` in the schema metadata (key 'moorsweep')."""
+def write_parquet(path: Path, data, meta: dict) -> None:
+    """Write a parquet table atomically with ``meta`` in the schema metadata (key 'moorsweep').
+
+    ``data``: a pandas DataFrame, or a mapping of column name -> 1-D array or scalar string (a
+    string is repeated down the column, e.g. the job's ``case_id``).  A mapping is written without
+    pandas, so a worker process that only writes job products never imports it (0.25 s of each
+    loky worker's start, issue 20 item 5); its string columns are ``large_string``, as pandas'
+    string columns are.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     from moorsweep.core.outputs import column_units
 
-    table = pa.Table.from_pandas(df, preserve_index=False)
     units = column_units()
+    if isinstance(data, Mapping):
+        n = max((len(v) for v in data.values() if not isinstance(v, str)), default=0)
+        cols = {k: pa.array([v] * n, type=pa.large_string()) if isinstance(v, str) else pa.array(np.asarray(v))
+                for k, v in data.items()}
+        table = pa.table(cols)
+    else:
+        table = pa.Table.from_pandas(data, preserve_index=False)
     # the SI unit of each recorded quantity in its field's metadata (moorsweep.core.outputs)
     table = table.cast(pa.schema([f.with_metadata({b"unit": units[f.name].encode()}) if units.get(f.name) else f
                                   for f in table.schema], metadata=table.schema.metadata))
     md = dict(table.schema.metadata or {})
     md[b"moorsweep"] = json.dumps(_jsonable(meta)).encode()
     table = table.replace_schema_metadata(md)
-    _atomic(path, lambda p: pq.write_table(table, p))
+    _atomic(path, lambda p: pq.write_table(table, p, use_dictionary=dictionary_columns(table.schema)))
+
+
+def dictionary_columns(schema) -> list[str]:
+    """The columns worth parquet's dictionary encoding: all but the floating-point ones.
+
+    pyarrow's default tries it on every column; on the measured time series of a sweep (a few
+    thousand samples per case, nearly every float distinct) it falls back to plain encoding after
+    the attempt, and the attempt is most of the write: 0.24 s against 0.05 s for the 100-case
+    regime map's 280 100-row ``timeseries.parquet``, which also came out 10 % smaller (issue 20
+    item 5).  Strings (``case_id``), integers and flags keep it."""
+    import pyarrow as pa
+
+    return [f.name for f in schema if not pa.types.is_floating(f.type)]
 
 
 def _jsonable(obj):
