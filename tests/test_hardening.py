@@ -752,17 +752,24 @@ def test_case_key_names_only_yaml_files(target, tmp_path):
 # ---- item 20: loky workers of a killed run ---------------------------------------------------------
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
+def _procs() -> dict[int, tuple[int, bytes]]:
+    """pid -> (parent pid, command line) of every process."""
+    out = {}
     for p in Path("/proc").iterdir():
         if p.name.isdigit():
             try:
-                fields = (p / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
+                out[int(p.name)] = (int((p / "stat").read_text().rsplit(")", 1)[1].split()[1]), (p / "cmdline").read_bytes())
+            except (OSError, ValueError):
                 continue
-            if int(fields[1]) == pid and b"popen_loky" in (p / "cmdline").read_bytes():
-                kids.append(int(p.name))
-    return kids
+    return out
+
+
+def _children(pid: int) -> list[int]:
+    """The loky workers of the run ``pid``: its children started by loky, or those its worker server
+    (a multiprocessing forkserver child, moorsweep.app.workers) forked."""
+    procs = _procs()
+    servers = {c for c, (pp, cmd) in procs.items() if pp == pid and b"multiprocessing.forkserver" in cmd}
+    return [c for c, (pp, cmd) in procs.items() if (pp == pid and b"popen_loky" in cmd) or pp in servers]
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc (Linux)")

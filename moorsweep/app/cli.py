@@ -180,8 +180,27 @@ def _interruptible(message: str):
     return wrap
 
 
+def _worker_server(command):
+    """``run``: a parallel run on loky starts its worker server first, so that the workers' imports
+    and kernel loading happen once, while this process reads the plan (issue 20 item 5,
+    :mod:`moorsweep.app.workers`); the server is stopped whatever way the command ends."""
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        from moorsweep.app import workers
+
+        if kwargs.get("backend") == "loky" and kwargs.get("jobs") != 1 and not kwargs.get("dry_run"):
+            workers.start_server()
+        try:
+            return command(*args, **kwargs)
+        finally:
+            workers.stop_server()
+
+    return wrapper
+
+
 @app.command()
 @_interruptible("interrupted ({signame}): finished jobs are kept; rerun the same command to complete the sweep")
+@_worker_server
 def run(
     file: Path = typer.Argument(..., help="Case or sweep YAML file, or the name of a bundled example "
                                 "(paper, velocity, length, regime, smoke, figure8, figure8_cd, paper_cfd; see `moorsweep examples`)."),
@@ -299,6 +318,10 @@ def run(
             return
 
     n_workers = auto_jobs()
+    if n_workers == 1:
+        from moorsweep.app.workers import stop_server
+
+        stop_server()  # the jobs run in this process
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     failed, ran, why = [], set(), {}

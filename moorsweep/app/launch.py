@@ -17,13 +17,14 @@ from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-from moorsweep.app import interrupts
+from moorsweep.app import interrupts, workers
 from moorsweep.app.config import Case
 from moorsweep.app.sweep import Job, Plan
 from moorsweep.app.workspace import (
     COMPLETE, JOBS_DIR, REASONS, STALE, _read_row, job_state, provenance, record_failure, sweep_fingerprint, sweep_lock,
     tables_fresh,
 )
+from moorsweep.app.workers import _COMPILED_SOURCES, _warm_marker, cache_is_warm  # noqa: F401 - the warm-up's marker
 from moorsweep.errors import BackendError
 
 if TYPE_CHECKING:  # pandas, the job runner and the table writer are imported where they are used
@@ -172,47 +173,6 @@ def cached_rows(plan: Plan, out_root: Path, reuse_stale: bool = False) -> tuple[
     return rows, {cid: st for cid, st in states.items() if st in REASONS}
 
 
-# the files whose compiled functions numba caches, stamped (path, mtime, size) in its index files
-_COMPILED_SOURCES = ("core/model.py", "core/kernels.py", "core/integrate.py")
-
-
-def _warm_marker(pkg: Path | None = None) -> Path | None:
-    """The file in this install's numba cache folder that says :func:`warm_up` has filled it for
-    these sources, on this host, with this Python and numba; None without a cache folder.
-
-    Its name hashes what numba itself checks before it loads a cached function: the source files'
-    paths, modification times and sizes (numba's index stamp), the numba and Python versions, and
-    the host (a cache folder shared by cluster nodes of other CPUs is compiled per node).  ``pkg``:
-    the package folder (default: this one's)."""
-    import hashlib
-    import socket
-    import sys
-    from importlib.metadata import PackageNotFoundError, version
-
-    cache = os.environ.get("NUMBA_CACHE_DIR")
-    if not cache:
-        return None
-    pkg = Path(__file__).resolve().parent.parent if pkg is None else Path(pkg)
-    h = hashlib.sha256()
-    try:
-        numba_version = version("numba")
-    except PackageNotFoundError:  # pragma: no cover - numba is a dependency
-        numba_version = "?"
-    h.update(f"{numba_version}\0{sys.version}\0{socket.gethostname()}\0".encode())
-    for name in _COMPILED_SOURCES:
-        f = pkg / name
-        st = f.stat()
-        h.update(f"{f}\0{st.st_mtime_ns}\0{st.st_size}\0".encode())
-    return Path(cache) / f"warm-{h.hexdigest()[:16]}"
-
-
-def cache_is_warm() -> bool:
-    """Whether :func:`warm_up` already ran to the end for this install's sources (its marker is in
-    the numba cache folder): the kernels then load from the cache, and a parallel run skips it."""
-    marker = _warm_marker()
-    return marker is not None and marker.is_file()
-
-
 def warm_up() -> None:
     """Compile (or load) the implicit path's numba kernels here with a tiny run (~1 s when cached,
     imports included), then leave the marker of :func:`cache_is_warm`.
@@ -251,22 +211,39 @@ PARENT_POLL_S = 0.5  # how often a loky worker checks that the `moorsweep run` p
 
 
 def _watch_parent(main_pid: int) -> None:
-    """In a loky worker: end this process when ``main_pid`` (the ``moorsweep run`` that started it,
-    its parent) is gone (SIGKILL leaves the workers running and writing for minutes: issue 22 item
-    20).  A daemon thread polls the parent pid; once per process.  Does nothing in the main process
-    or when the worker's parent is not ``main_pid``."""
-    if main_pid == os.getpid() or os.getppid() != main_pid or main_pid in _WATCHED:
+    """In a loky worker: end this process when ``main_pid`` (the ``moorsweep run`` that started it)
+    is gone (SIGKILL leaves the workers running and writing for minutes: issue 22 item 20).  A
+    daemon thread polls this process's parent pid; once per process.  The parent is ``main_pid``,
+    or the worker server (:mod:`moorsweep.app.workers`), a child of ``main_pid``: then the thread
+    polls the server's parent too, since the server lives as long as any process it forked (each
+    holds its "alive" pipe).  Does nothing in the main process or when neither is this worker's
+    parent."""
+    if main_pid == os.getpid() or main_pid in _WATCHED:
+        return
+    parent = os.getppid()
+    if parent != main_pid and _parent_of(parent) != main_pid:
         return
     _WATCHED.add(main_pid)
     import threading
     import time
 
+    def alive() -> bool:  # a forked worker holds the server's "alive" pipe: the server outlives main_pid
+        return os.getppid() == parent and (parent == main_pid or _parent_of(parent) == main_pid)
+
     def watch() -> None:
-        while os.getppid() == main_pid:
+        while alive():
             time.sleep(PARENT_POLL_S)
         os._exit(1)  # orphaned: the job's lock goes with the process, its atomic files stay whole
 
     threading.Thread(target=watch, name="moorsweep-parent-watch", daemon=True).start()
+
+
+def _parent_of(pid: int) -> int | None:
+    """The parent pid of ``pid`` (Linux: from /proc; None where that cannot be read)."""
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _job_args(j: Job, out_root: Path, meta: dict, force: bool) -> tuple:
@@ -318,10 +295,13 @@ def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: b
         try:
             # the arguments (a pydantic dump per job) here, not lazily inside joblib's dispatch
             tasks = [delayed(_run_job)(*_job_args(j, out_root, meta, force), main_pid=os.getpid()) for j in remaining]
-            with parallel_config(backend="loky", inner_max_num_threads=1):
+            # through the worker server when the command line started one (moorsweep.app.workers)
+            with parallel_config(backend="loky", inner_max_num_threads=1), workers.server_start_method():
                 n = 1 if len(remaining) == 1 else n_jobs
                 if n > 1:
                     _POOL_STARTED = True
+                else:
+                    workers.stop_server()  # one job, run here: no worker to fork
                 # n > 1: this process only waits on the workers while in next(); a signal raises there at
                 # once and joblib ends the workers (its abort).  n == 1: the jobs run here, in next(), and
                 # the signal is taken at their safe points (interrupts.check)
