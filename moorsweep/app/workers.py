@@ -18,8 +18,8 @@ start method.  Not on Windows (no fork), and never with a cold cache: compiling 
 :func:`moorsweep.app.launch.warm_up` in the parent, never to a process that may be stopped.
 
 joblib gives loky workers the environment that caps their thread pools (``inner_max_num_threads=1``)
-only when loky itself starts them; a forked worker inherits the server's environment, which
-:func:`start_server` caps the same way.
+and loky gives them this process's import path only when loky itself starts them; a forked worker
+inherits the server's environment, which :func:`start_server` sets the same way.
 """
 
 from __future__ import annotations
@@ -106,6 +106,10 @@ def start_server() -> bool:
     capped = {v: "1" for v in THREAD_VARS}
     if "ENABLE_IPC" not in os.environ:  # as joblib: TBB schedulers coordinate between processes
         capped["ENABLE_IPC"] = "1"
+    # this process's import path, as loky gives its workers: the server (`python -c`) would put its
+    # working directory first, and import another moorsweep where one lies there
+    capped["PYTHONSAFEPATH"] = "1"
+    capped["PYTHONPATH"] = os.pathsep.join(os.path.abspath(e) if e else os.getcwd() for e in sys.path)
     saved = {k: os.environ.get(k) for k in capped}
     os.environ.update(capped)  # the server's environment, inherited by every worker it forks
     try:
