@@ -4,7 +4,11 @@ Run:  python benchmarks/parallel.py [--repeat N] [--skip-regime]
 
 Each row runs ``moorsweep run CONFIG -q --out <fresh folder>`` as a new process (its start-up and
 the worker start-up included, the numba cache warm), alternating the two settings ``--repeat``
-times, and takes the best wall time of each.  Prints a table with the ratio ``-j 1`` / default and
+times, and takes the best wall time of each.  The package's bytecode is compiled first (into its
+git-ignored ``__pycache__`` folders), as ``pip install`` compiles it: a source tree in an
+environment with ``PYTHONDONTWRITEBYTECODE`` has none, and every process (the run, each worker)
+would compile moorsweep's sources again (0.15 s each on the 2-core machine), which no installed
+copy does.  Prints a table with the ratio ``-j 1`` / default and
 exits 1 when a target is missed:
 
   * small sweeps (smoke: 4 cases; velocity: 3 cases): the default is never slower than ``-j 1``
@@ -27,6 +31,13 @@ ROOT = Path(__file__).resolve().parent.parent
 SMALL = ("smoke", "velocity")
 SMALL_MIN_RATIO = 0.95
 REGIME_MIN_RATIO = 1.7
+
+
+def compile_bytecode() -> None:
+    """moorsweep's bytecode, as an installed copy has it (compileall writes it whatever
+    PYTHONDONTWRITEBYTECODE says; Python reads it either way)."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "moorsweep")], check=True,
+                   stdout=subprocess.DEVNULL)
 
 
 def wall(config: str, jobs: str) -> float:
@@ -56,7 +67,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-regime", action="store_true", help="only the small sweeps")
     a = ap.parse_args(argv)
+    compile_bytecode()
     wall("smoke", "1")  # warm the numba cache of this install (not timed)
+    wall("smoke", "2")  # and leave the parallel warm-up's marker
     rows = [measure(c, a.repeat) for c in SMALL]
     if not a.skip_regime:
         rows.append(measure("regime", a.repeat))
