@@ -47,21 +47,22 @@ def _warm_marker(pkg: Path | None = None) -> Path | None:
     cache folder.
 
     Its name hashes what numba itself checks before it loads a cached function: the source files'
-    paths, modification times and sizes (numba's index stamp), the numba and Python versions, and
-    the host (a cache folder shared by cluster nodes of other CPUs is compiled per node).  ``pkg``:
+    paths, modification times and sizes (numba's index stamp), the numba release (the stamp of its
+    installed ``__init__.py``) and the Python version, and the host (a cache folder shared by cluster nodes of other CPUs is compiled per node).  ``pkg``:
     the package folder (default: this one's)."""
-    from importlib.metadata import PackageNotFoundError, version
+    from importlib.util import find_spec
 
     cache = os.environ.get("NUMBA_CACHE_DIR")
     if not cache:
         return None
     pkg = Path(__file__).resolve().parent.parent if pkg is None else Path(pkg)
     h = hashlib.sha256()
-    try:
-        numba_version = version("numba")
-    except PackageNotFoundError:  # pragma: no cover - numba is a dependency
-        numba_version = "?"
-    h.update(f"{numba_version}\0{sys.version}\0{socket.gethostname()}\0".encode())
+    # numba's release, by the stamp of its installed __init__.py: read without importing numba or
+    # importlib.metadata (0.05 s of every parallel command's start); a new install rewrites it
+    spec = find_spec("numba")
+    origin = Path(spec.origin) if spec is not None and spec.origin else None
+    numba_stamp = f"{origin}\0{origin.stat().st_mtime_ns}\0{origin.stat().st_size}" if origin else "?"
+    h.update(f"{numba_stamp}\0{sys.version}\0{socket.gethostname()}\0".encode())
     for name in _COMPILED_SOURCES:
         f = pkg / name
         st = f.stat()
