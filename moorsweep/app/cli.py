@@ -180,6 +180,19 @@ def _interruptible(message: str):
     return wrap
 
 
+def _is_sweep(file) -> bool:
+    """Whether FILE (a path or a bundled name) is a sweep, by its top-level keys: a single case never
+    needs workers, so its run (a cached rerun above all) does not start the worker server (0.1 s).
+    False when it cannot be read; the run itself then says why."""
+    try:
+        import yaml
+
+        data = yaml.safe_load(_resolve_input(Path(file)).read_text())
+    except Exception:  # noqa: BLE001 - reported by the run's own loading
+        return False
+    return isinstance(data, dict) and "sweep" in data
+
+
 def _worker_server(command):
     """``run``: a parallel run on loky starts its worker server first, so that the workers' imports
     and kernel loading happen once, while this process reads the plan (issue 20 item 5,
@@ -188,7 +201,8 @@ def _worker_server(command):
     def wrapper(*args, **kwargs):
         from moorsweep.app import workers
 
-        if kwargs.get("backend") == "loky" and kwargs.get("jobs") != 1 and not kwargs.get("dry_run"):
+        if kwargs.get("backend") == "loky" and kwargs.get("jobs") != 1 and not kwargs.get("dry_run") \
+                and _is_sweep(kwargs.get("file")):
             workers.start_server()
         try:
             return command(*args, **kwargs)
