@@ -181,16 +181,18 @@ def _interruptible(message: str):
 
 
 def _is_sweep(file) -> bool:
-    """Whether FILE (a path or a bundled name) is a sweep, by its top-level keys: a single case never
-    needs workers, so its run (a cached rerun above all) does not start the worker server (0.1 s).
-    False when it cannot be read; the run itself then says why."""
-    try:
-        import yaml
+    """Whether FILE (a path or a bundled name) looks like a sweep: a top-level ``sweep:`` key.  Only a
+    sweep can need workers, so a single case's run (a cached rerun above all) does not start the
+    worker server (0.1 s).  A look at the text, read with the input limits (a regular file, 4 MiB),
+    without parsing: a guess that only decides whether to start the server early; False when the
+    file cannot be read (the run itself then says why)."""
+    from moorsweep.app.limits import read_limited
 
-        data = yaml.safe_load(_resolve_input(Path(file)).read_text())
-    except Exception:  # noqa: BLE001 - reported by the run's own loading
+    try:
+        text = read_limited(_resolve_input(Path(file))).decode("utf-8", "replace")
+    except (OSError, ConfigError, TypeError):
         return False
-    return isinstance(data, dict) and "sweep" in data
+    return re.search(r"^sweep\s*:", text, re.MULTILINE) is not None
 
 
 def _worker_server(command):
