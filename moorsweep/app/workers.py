@@ -48,8 +48,9 @@ def _warm_marker(pkg: Path | None = None) -> Path | None:
 
     Its name hashes what numba itself checks before it loads a cached function: the source files'
     paths, modification times and sizes (numba's index stamp), the numba release (the stamp of its
-    installed ``__init__.py``) and the Python version, and the host (a cache folder shared by cluster nodes of other CPUs is compiled per node).  ``pkg``:
-    the package folder (default: this one's)."""
+    installed ``__init__.py``) and the Python version, and the host (a cache folder shared by
+    cluster nodes of other CPUs is compiled per node).  ``pkg``: the package folder (default: this
+    one's)."""
     from importlib.util import find_spec
 
     cache = os.environ.get("NUMBA_CACHE_DIR")
@@ -92,8 +93,8 @@ def start_server() -> bool:
     """Start the forkserver now, preloading :data:`PRELOAD`; returns whether it was started.
 
     Returns at once (the server preloads in its own process).  Nothing happens on a platform
-    without the forkserver start method, with a cold numba cache, when loky was given another
-    start method, or when this process already has a forkserver."""
+    without the forkserver start method, with a cold numba cache, or when this process already has
+    a forkserver (not ours to preload or stop)."""
     import multiprocessing as mp
 
     if _Server.started:
@@ -134,6 +135,7 @@ def stop_server() -> None:
         return
     _Server.started = False
     srv = _forkserver()
+    srv.set_forkserver_preload([])  # a forkserver started later in this process preloads nothing of ours
     pid = getattr(srv, "_forkserver_pid", None)
     if pid is None:
         return
