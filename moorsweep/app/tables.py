@@ -139,7 +139,8 @@ def concat_parquet(files: list[Path], path: Path, meta: dict, batch_rows: int = 
         with pq.ParquetWriter(tmp, schema, use_dictionary=dictionary_columns(schema)) as w:
             batch, n = [], 0
             for f in files:
-                t = pq.read_table(f)
+                with pq.ParquetFile(f) as pf:  # the file itself: read_table builds a dataset per file (2x slower)
+                    t = pf.read()
                 cols = [t.column(name).cast(fld.type) if name in t.column_names else pa.nulls(len(t), fld.type)
                         for name, fld in fields.items()]
                 batch.append(pa.Table.from_arrays(cols, schema=schema))
