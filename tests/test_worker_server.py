@@ -92,3 +92,23 @@ def test_a_run_through_the_server_runs_this_code_and_gives_the_numbers_of_one_pr
         assert meta["n_cases"] == len(runs[j]) > 1
     num = [c for c in runs["1"].columns if c not in ("wall_s",) and pd.api.types.is_numeric_dtype(runs["1"][c])]
     pd.testing.assert_frame_equal(runs["2"][num], runs["1"][num])  # the same code: bit for bit
+
+
+def test_a_worker_of_the_server_sees_whether_the_run_lives():
+    """A forked worker's parent is the server, which outlives a killed run while any worker holds
+    its alive pipe: the worker asks whether the run itself lives (launch._main_alive).  Linux: the
+    server's parent in /proc; elsewhere (or with no such entry): a signal 0 to the run's pid."""
+    from moorsweep.app.launch import _main_alive
+
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # a pid with no process (reaped)
+    try:
+        if Path(f"/proc/{child.pid}/stat").exists():
+            assert _main_alive(os.getpid(), child.pid)  # the "server" is a child of this "run"
+            assert not _main_alive(dead.pid, child.pid)  # ... and not of another process
+        assert _main_alive(os.getpid(), dead.pid)  # no entry for the server: this run answers signal 0
+        assert not _main_alive(dead.pid, dead.pid)  # a run that is gone
+    finally:
+        child.kill()
+        child.wait()

@@ -197,11 +197,11 @@ def warm_up() -> None:
             pass
 
 
-def _run_job(*args, main_pid: int | None = None, **kw):
+def _run_job(*args, main_pid: int | None = None, server_pid: int | None = None, **kw):
     from moorsweep.app.jobs import run_job
 
     if main_pid is not None:
-        _watch_parent(main_pid)
+        _watch_parent(main_pid, server_pid)
     interrupts.check()  # in this process (-j 1): no new job after a signal (a no-op in a worker)
     return run_job(*args, **kw)
 
@@ -210,25 +210,23 @@ _WATCHED: set[int] = set()
 PARENT_POLL_S = 0.5  # how often a loky worker checks that the `moorsweep run` process still lives
 
 
-def _watch_parent(main_pid: int) -> None:
+def _watch_parent(main_pid: int, server_pid: int | None = None) -> None:
     """In a loky worker: end this process when ``main_pid`` (the ``moorsweep run`` that started it)
     is gone (SIGKILL leaves the workers running and writing for minutes: issue 22 item 20).  A
-    daemon thread polls this process's parent pid; once per process.  The parent is ``main_pid``,
-    or the worker server (:mod:`moorsweep.app.workers`), a child of ``main_pid``: then the thread
-    polls the server's parent too, since the server lives as long as any process it forked (each
-    holds its "alive" pipe).  Does nothing in the main process or when neither is this worker's
-    parent."""
-    if main_pid == os.getpid() or main_pid in _WATCHED:
-        return
+    daemon thread polls; once per process.  The worker's parent is ``main_pid``, or ``server_pid``,
+    the worker server of :mod:`moorsweep.app.workers` (a child of ``main_pid``).  The server lives
+    as long as any process it forked (each holds its "alive" pipe), so a worker of the server
+    watches ``main_pid`` itself (:func:`_main_alive`).  Does nothing in the main process or when
+    neither is this worker's parent."""
     parent = os.getppid()
-    if parent != main_pid and _parent_of(parent) != main_pid:
+    if main_pid == os.getpid() or main_pid in _WATCHED or parent not in (main_pid, server_pid):
         return
     _WATCHED.add(main_pid)
     import threading
     import time
 
-    def alive() -> bool:  # a forked worker holds the server's "alive" pipe: the server outlives main_pid
-        return os.getppid() == parent and (parent == main_pid or _parent_of(parent) == main_pid)
+    def alive() -> bool:
+        return os.getppid() == parent and (parent == main_pid or _main_alive(main_pid, parent))
 
     def watch() -> None:
         while alive():
@@ -238,12 +236,21 @@ def _watch_parent(main_pid: int) -> None:
     threading.Thread(target=watch, name="moorsweep-parent-watch", daemon=True).start()
 
 
-def _parent_of(pid: int) -> int | None:
-    """The parent pid of ``pid`` (Linux: from /proc; None where that cannot be read)."""
+def _main_alive(main_pid: int, server_pid: int) -> bool:
+    """Whether the run ``main_pid`` still lives, seen from a worker of its server ``server_pid``.
+    Linux: the server is still its child (/proc; a dead run's server is reparented at once, even
+    while the run is an unreaped zombie).  Elsewhere: a signal 0 to ``main_pid`` still finds it."""
     try:
-        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        return int(Path(f"/proc/{server_pid}/stat").read_text().rsplit(")", 1)[1].split()[1]) == main_pid
     except (OSError, ValueError, IndexError):
-        return None
+        pass
+    try:
+        os.kill(main_pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover - a pid of another user: not ours, but alive
+        return True
+    return True
 
 
 def _job_args(j: Job, out_root: Path, meta: dict, force: bool) -> tuple:
@@ -294,7 +301,8 @@ def _run_loky(jobs: list[Job], out_root: Path, meta: dict, n_jobs: int, force: b
         done: set[str] = set()
         try:
             # the arguments (a pydantic dump per job) here, not lazily inside joblib's dispatch
-            tasks = [delayed(_run_job)(*_job_args(j, out_root, meta, force), main_pid=os.getpid()) for j in remaining]
+            tasks = [delayed(_run_job)(*_job_args(j, out_root, meta, force), main_pid=os.getpid(),
+                                       server_pid=workers.server_pid()) for j in remaining]
             # through the worker server when the command line started one (moorsweep.app.workers)
             with parallel_config(backend="loky", inner_max_num_threads=1), workers.server_start_method():
                 n = 1 if len(remaining) == 1 else n_jobs

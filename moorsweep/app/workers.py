@@ -145,6 +145,11 @@ def stop_server() -> None:
         srv._stop()
 
 
+def server_pid() -> int | None:
+    """The pid of the worker server this process started; None when there is none."""
+    return getattr(_forkserver(), "_forkserver_pid", None) if _Server.started else None
+
+
 @contextlib.contextmanager
 def server_start_method():
     """While inside: loky starts its workers through the server, when this process started one."""
