@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from moorsweep.app import launch
+from moorsweep.app import launch, workers
 
 
 def _fake_pkg(root: Path) -> Path:
-    for name in launch._COMPILED_SOURCES:
+    for name in workers._COMPILED_SOURCES:
         f = root / name
         f.parent.mkdir(parents=True, exist_ok=True)
         f.write_text("x = 1\n")
@@ -28,30 +28,30 @@ def _fake_pkg(root: Path) -> Path:
 def test_the_marker_follows_numbas_own_stamps_and_the_host(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
     pkg = _fake_pkg(tmp_path / "pkg")
-    first = launch._warm_marker(pkg)
+    first = workers._warm_marker(pkg)
     assert first.parent == tmp_path / "cache" and first.name.startswith("warm-")
-    assert launch._warm_marker(pkg) == first  # deterministic
-    f = pkg / launch._COMPILED_SOURCES[1]
+    assert workers._warm_marker(pkg) == first  # deterministic
+    f = pkg / workers._COMPILED_SOURCES[1]
     st = f.stat()
     os.utime(f, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))  # a source touched: numba recompiles it
-    touched = launch._warm_marker(pkg)
+    touched = workers._warm_marker(pkg)
     assert touched != first
     f.write_text("x = 12\n")  # another size
-    assert launch._warm_marker(pkg) not in (first, touched)
+    assert workers._warm_marker(pkg) not in (first, touched)
     other = _fake_pkg(tmp_path / "other")  # another install of the same sources
-    assert launch._warm_marker(other) != launch._warm_marker(pkg)
+    assert workers._warm_marker(other) != workers._warm_marker(pkg)
     monkeypatch.setattr("socket.gethostname", lambda: "another-node")
-    assert launch._warm_marker(pkg) != touched
+    assert workers._warm_marker(pkg) != touched
 
 
 def test_no_cache_folder_is_never_warm(monkeypatch):
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    assert launch._warm_marker() is None
+    assert workers._warm_marker() is None
     assert not launch.cache_is_warm()
 
 
 def test_warm_up_leaves_the_marker_and_a_parallel_run_then_skips_it(tmp_path, monkeypatch):
-    marker = launch._warm_marker()
+    marker = workers._warm_marker()
     assert marker is not None  # moorsweep sets NUMBA_CACHE_DIR on import
     marker.unlink(missing_ok=True)
     assert not launch.cache_is_warm()

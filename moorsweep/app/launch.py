@@ -24,7 +24,7 @@ from moorsweep.app.workspace import (
     COMPLETE, JOBS_DIR, REASONS, STALE, _read_row, job_state, provenance, record_failure, sweep_fingerprint, sweep_lock,
     tables_fresh,
 )
-from moorsweep.app.workers import _COMPILED_SOURCES, _warm_marker, cache_is_warm  # noqa: F401 - the warm-up's marker
+from moorsweep.app.workers import _warm_marker, cache_is_warm  # the warm-up's marker (moorsweep.app.workers)
 from moorsweep.errors import BackendError
 
 if TYPE_CHECKING:  # pandas, the job runner and the table writer are imported where they are used
