@@ -94,6 +94,55 @@ def test_a_run_through_the_server_runs_this_code_and_gives_the_numbers_of_one_pr
     pd.testing.assert_frame_equal(runs["2"][num], runs["1"][num])  # the same code: bit for bit
 
 
+def _end_loky_workers():
+    from joblib.externals.loky import get_reusable_executor
+
+    get_reusable_executor(reuse=True).shutdown(wait=True, kill_workers=True)
+
+
+@needs_forkserver
+def test_a_forked_worker_does_not_collect_the_preloaded_heap():
+    """The server freezes the garbage collector's view of what it preloaded (gc.freeze): a loky
+    worker it forks starts with those objects in the permanent generation, so loky's once-a-second
+    gc.collect() (without psutil) skips them.  The threshold: the preload holds ~190 000 objects
+    (gc.get_objects() after importing moorsweep.app.worker_preload on the 2-core machine); a plain
+    interpreter holds well under 100 000, and a worker of loky's own start method freezes none."""
+    import gc
+
+    from joblib import Parallel, delayed, parallel_config
+
+    if _server_pid() is not None:
+        pytest.skip("this process already has a forkserver")
+    if not workers.cache_is_warm():
+        from moorsweep.app.launch import warm_up
+
+        warm_up()
+    _end_loky_workers()  # a pool of an earlier test was not started by the server
+    assert workers.start_server()
+    try:
+        with parallel_config(backend="loky", inner_max_num_threads=1), workers.server_start_method():
+            frozen = Parallel(n_jobs=2)(delayed(gc.get_freeze_count)() for _ in range(4))
+    finally:
+        _end_loky_workers()
+        workers.stop_server()
+    assert min(frozen) > 100_000, frozen
+
+
+def test_loky_measures_its_workers_memory_with_psutil():
+    """psutil is one of moorsweep's own dependencies, not only dask's: without it loky's memory
+    check is a full gc.collect() in every worker once a second (joblib.externals.loky.process_executor),
+    measured at 1.7-2.8 s of each worker's 20 s on the 100-case regime map through the Python API
+    (issue 20 item 5), where no server froze the heap first."""
+    from importlib.metadata import requires
+
+    from packaging.requirements import Requirement
+
+    assert "psutil" in {Requirement(r).name for r in requires("moorsweep") or [] if "extra ==" not in r}
+    from joblib.externals.loky import process_executor
+
+    assert process_executor._USE_PSUTIL  # loky found it (its flag for the memory check it runs)
+
+
 def test_a_worker_of_the_server_sees_whether_the_run_lives():
     """A forked worker's parent is the server, which outlives a killed run while any worker holds
     its alive pipe: the worker asks whether the run itself lives (launch._main_alive).  Linux: the

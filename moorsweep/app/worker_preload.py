@@ -6,7 +6,16 @@ Importing it has that effect and no other; it compiles nothing (the server is on
 a warm cache, and :func:`~moorsweep.app.launch.warm_up` is not called when the cache went cold
 meanwhile).  A failure here only costs speed: multiprocessing ignores a preload ``ImportError``
 and each worker then imports what its first job needs, as a loky worker does.
+
+Last, it freezes the garbage collector's view of all that (:func:`gc.freeze`, as the Python
+documentation advises before a fork without exec): a forked worker's collections then skip the
+preloaded objects, and do not write to their pages (shared with the server until written).  loky
+runs a full ``gc.collect()`` in every worker once a second when psutil is missing (its memory
+check, ``joblib.externals.loky.process_executor``); over this heap each took ~0.15 s on the 2-core
+machine, 10 % of a worker's time on the 100-case regime map (4-5 s of it with one core idle).
 """
+
+import gc
 
 import pandas  # noqa: F401 - pyarrow imports it on its first array conversion (0.25 s)
 import pyarrow.parquet  # noqa: F401
@@ -17,3 +26,5 @@ from moorsweep.app.launch import _run_job, cache_is_warm, warm_up  # noqa: F401 
 
 if cache_is_warm():
     warm_up()  # a tiny run: loads the kernels (and the lazy imports of a first run)
+
+gc.freeze()  # last: everything imported and loaded above moves to the permanent generation
