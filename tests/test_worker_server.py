@@ -106,7 +106,7 @@ def test_a_forked_worker_does_not_collect_the_preloaded_heap():
     worker it forks starts with those objects in the permanent generation, so loky's once-a-second
     gc.collect() (without psutil) skips them.  The threshold: the preload holds ~190 000 objects
     (gc.get_objects() after importing moorsweep.app.worker_preload on the 2-core machine); a plain
-    interpreter holds well under 100 000, and a worker of loky's own start method freezes none."""
+    interpreter holds about 8 000 (the same count in a bare `python -c`), and a worker of loky's own start method freezes none."""
     import gc
 
     from joblib import Parallel, delayed, parallel_config

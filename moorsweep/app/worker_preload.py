@@ -11,8 +11,9 @@ Last, it freezes the garbage collector's view of all that (:func:`gc.freeze`, as
 documentation advises before a fork without exec): a forked worker's collections then skip the
 preloaded objects, and do not write to their pages (shared with the server until written).  loky
 runs a full ``gc.collect()`` in every worker once a second when psutil is missing (its memory
-check, ``joblib.externals.loky.process_executor``); over this heap each took ~0.15 s on the 2-core
-machine, 10 % of a worker's time on the 100-case regime map (4-5 s of it with one core idle).
+check, ``joblib.externals.loky.process_executor``); over this heap (190 000 objects) each took
+0.15-0.18 s on the 2-core machine: 1.7-2.8 s of each worker's 20 s on the 100-case regime map of a
+fresh install without psutil, 4.3-5 s of the run with one core idle (docs/performance.md).
 """
 
 import gc
