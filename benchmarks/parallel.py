@@ -49,14 +49,7 @@ def compile_bytecode() -> None:
 
 
 def wall(config: str, jobs: str) -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "moorsweep", "-q", "run", config, "-j", jobs, "--out", tmp]
-        t = time.perf_counter()
-        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        dt = time.perf_counter() - t
-        if p.returncode != 0:
-            raise SystemExit(f"{' '.join(cmd)} exited {p.returncode}: {p.stderr.strip()[-400:]}")
-        return dt
+    return wall_side_by_side([(config, jobs)])
 
 
 def halves(tmp: Path) -> list[Path]:
@@ -78,11 +71,12 @@ def halves(tmp: Path) -> list[Path]:
     return files
 
 
-def wall_side_by_side(configs: list[Path]) -> float:
-    """Wall time of ``-j 1`` runs of ``configs``, started together, until the last ends."""
+def wall_side_by_side(runs: list[tuple[str, str]]) -> float:
+    """Wall time of ``moorsweep run CONFIG -j JOBS`` for each (CONFIG, JOBS) of ``runs``, started
+    together as new processes, until the last ends; each writes to a fresh folder."""
     with tempfile.TemporaryDirectory() as tmp:
-        cmds = [[sys.executable, "-m", "moorsweep", "-q", "run", str(c), "-j", "1", "--out", f"{tmp}/{k}"]
-                for k, c in enumerate(configs)]
+        cmds = [[sys.executable, "-m", "moorsweep", "-q", "run", str(c), "-j", j, "--out", f"{tmp}/{k}"]
+                for k, (c, j) in enumerate(runs)]
         t = time.perf_counter()
         procs = [subprocess.Popen(c, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                  for c in cmds]
@@ -100,7 +94,7 @@ def measure(config: str, repeat: int, reference: list[Path] | None = None) -> di
         for j in ("-1", "1"):  # alternating, so a slow spell of the machine hits both
             times[j].append(wall(config, j))
         if reference:
-            times["halves"].append(wall_side_by_side(reference))
+            times["halves"].append(wall_side_by_side([(str(f), "1") for f in reference]))
     best = {j: min(v) for j, v in times.items() if v}
     spread = max((max(v) - min(v)) / min(v) for v in times.values() if v)
     return {"config": config, "default": best["-1"], "one": best["1"], "ratio": best["1"] / best["-1"],
